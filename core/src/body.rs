@@ -1,0 +1,309 @@
+//! Rigid bodies made of spheres (clumps), their mass properties and the rotation integrator.
+
+use glam::{DMat3, DQuat, DVec3};
+
+/// One sphere of a clump, in the clump's principal (body) frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SphereDef {
+    /// Centre relative to the clump's centre of mass, body frame, m.
+    pub offset: DVec3,
+    /// Radius, m.
+    pub radius: f64,
+    /// Index into the world's material table.
+    pub material: u8,
+}
+
+/// Largest number of spheres a clump template holds (the paper's models use 7 to 13).
+pub const MAX_CLUMP_SPHERES: usize = 16;
+
+/// A clump template of at most `N` spheres, with its mass properties. Spheres are expressed in
+/// the principal frame, centred on the centre of mass.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Clump<const N: usize = MAX_CLUMP_SPHERES> {
+    /// The spheres.
+    pub spheres: heapless::Vec<SphereDef, N>,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia, kg m².
+    pub inertia: DVec3,
+}
+
+/// A borrowed view of a clump of any capacity, so that code taking clumps carries no `N`.
+#[derive(Clone, Copy, Debug)]
+pub struct ClumpRef<'a> {
+    /// The spheres, principal frame.
+    pub spheres: &'a [SphereDef],
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia, kg m².
+    pub inertia: DVec3,
+}
+
+impl<const N: usize> Clump<N> {
+    /// The capacity-free view.
+    pub fn view(&self) -> ClumpRef<'_> {
+        ClumpRef { spheres: &self.spheres, mass: self.mass, inertia: self.inertia }
+    }
+
+    /// A solid sphere of radius `r` and density `rho`.
+    pub fn sphere(radius: f64, density: f64, material: u8) -> Self {
+        let mass = density * 4.0 / 3.0 * core::f64::consts::PI * radius * radius * radius;
+        let mut spheres = heapless::Vec::new();
+        // N >= 1 for every use; a zero-capacity clump is a programming error caught here.
+        let _ = spheres.push(SphereDef { offset: DVec3::ZERO, radius, material });
+        Clump { spheres, mass, inertia: DVec3::splat(0.4 * mass * radius * radius) }
+    }
+
+    /// Build from spheres given in any frame, taking mass and inertia as the *sum* of the solid
+    /// spheres (overlaps counted twice: exact only for disjoint spheres; the seed shape builders
+    /// integrate the union instead). Recentres on the centre of mass and rotates into the principal
+    /// frame; returns the rotation from the principal frame to the frame the spheres were given in.
+    pub fn from_sphere_sum(spheres: &[SphereDef], density: f64) -> Result<(Self, DQuat), crate::Error> {
+        if spheres.len() > N || spheres.is_empty() {
+            return Err(crate::Error::Capacity { what: "clump spheres", capacity: N });
+        }
+        let mut mass = 0.0;
+        let mut com = DVec3::ZERO;
+        for s in spheres {
+            let m = density * 4.0 / 3.0 * core::f64::consts::PI * (s.radius * s.radius * s.radius);
+            mass += m;
+            com += m * s.offset;
+        }
+        com /= mass;
+        let mut tensor = DMat3::ZERO;
+        for s in spheres {
+            let m = density * 4.0 / 3.0 * core::f64::consts::PI * (s.radius * s.radius * s.radius);
+            tensor += sphere_inertia_tensor(m, s.radius, s.offset - com);
+        }
+        let (inertia, rot) = principal_axes(tensor);
+        let mut out = heapless::Vec::new();
+        for s in spheres {
+            let _ = out.push(SphereDef { offset: rot.inverse() * (s.offset - com), ..*s });
+        }
+        Ok((Clump { spheres: out, mass, inertia }, rot))
+    }
+}
+
+/// Inertia tensor about the origin of a solid sphere of mass `m`, radius `r` centred at `c`.
+pub fn sphere_inertia_tensor(m: f64, r: f64, c: DVec3) -> DMat3 {
+    let own = 0.4 * m * r * r;
+    let c2 = c.length_squared();
+    // Parallel axis: m (|c|² I − c cᵀ)
+    DMat3::from_diagonal(DVec3::splat(own + m * c2))
+        - m * DMat3::from_cols(c * c.x, c * c.y, c * c.z)
+}
+
+/// Principal moments and the rotation whose columns are the principal axes (Jacobi iteration;
+/// a 3×3 symmetric matrix converges in a handful of sweeps). The moments come sorted ascending.
+pub fn principal_axes(t: DMat3) -> (DVec3, DQuat) {
+    let mut a = [[t.x_axis.x, t.y_axis.x, t.z_axis.x], [t.x_axis.y, t.y_axis.y, t.z_axis.y], [
+        t.x_axis.z, t.y_axis.z, t.z_axis.z,
+    ]];
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..50 {
+        let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        let diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+        if off <= 1e-30 * diag {
+            break;
+        }
+        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + libm::sqrt(theta * theta + 1.0));
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / libm::sqrt(t * t + 1.0);
+            let s = t * c;
+            for k in 0..3 {
+                let akp = a[k][p];
+                let akq = a[k][q];
+                a[k][p] = c * akp - s * akq;
+                a[k][q] = s * akp + c * akq;
+            }
+            for k in 0..3 {
+                let apk = a[p][k];
+                let aqk = a[q][k];
+                a[p][k] = c * apk - s * aqk;
+                a[q][k] = s * apk + c * aqk;
+            }
+            for row in v.iter_mut() {
+                let vkp = row[p];
+                let vkq = row[q];
+                row[p] = c * vkp - s * vkq;
+                row[q] = s * vkp + c * vkq;
+            }
+        }
+    }
+    let mut idx = [0usize, 1, 2];
+    idx.sort_unstable_by(|&i, &j| a[i][i].total_cmp(&a[j][j]));
+    let col = |i: usize| DVec3::new(v[0][i], v[1][i], v[2][i]);
+    let (x, y) = (col(idx[0]), col(idx[1]));
+    // Right-handed frame: the third axis is the cross product, whatever Jacobi's sign.
+    let m = DMat3::from_cols(x, y, x.cross(y));
+    (DVec3::new(a[idx[0]][idx[0]], a[idx[1]][idx[1]], a[idx[2]][idx[2]]), DQuat::from_mat3(&m).normalize())
+}
+
+/// How a body moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum BodyKind {
+    /// Moves under forces and torques.
+    Dynamic,
+    /// Moves with its prescribed velocity and angular velocity, whatever the forces (infinite mass
+    /// for contacts). Forces on it are still summed, so rigs can measure through it.
+    Kinematic,
+}
+
+/// Everything needed to create a body.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyDesc {
+    /// Centre of mass, m.
+    pub position: DVec3,
+    /// Orientation (body → world).
+    pub orientation: DQuat,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity, world frame, rad/s.
+    pub angular_velocity: DVec3,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Principal moments of inertia, kg m².
+    pub inertia: DVec3,
+    /// Dynamic or kinematic.
+    pub kind: BodyKind,
+}
+
+impl BodyDesc {
+    /// A body at rest at `position` with the mass properties of `clump`.
+    pub fn at_rest(clump: ClumpRef<'_>, position: DVec3) -> Self {
+        BodyDesc {
+            position,
+            orientation: DQuat::IDENTITY,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+            mass: clump.mass,
+            inertia: clump.inertia,
+            kind: BodyKind::Dynamic,
+        }
+    }
+}
+
+/// A rigid body of the world. Angular momentum is the integrated quantity (world frame), so that
+/// torque-free motion of an anisotropic clump conserves it exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Body {
+    /// Centre of mass, m.
+    pub position: DVec3,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Orientation, body → world.
+    pub orientation: DQuat,
+    /// Angular momentum about the centre of mass, world frame, kg m²/s.
+    pub angular_momentum: DVec3,
+    /// Angular velocity, world frame, rad/s (derived from the momentum each half step).
+    pub angular_velocity: DVec3,
+    /// Mass, kg.
+    pub mass: f64,
+    /// 1 / mass (0 for kinematic bodies).
+    pub inv_mass: f64,
+    /// Principal moments of inertia, kg m².
+    pub inertia: DVec3,
+    /// Smallest principal moment, used to cap stopping torques.
+    pub min_inertia: f64,
+    /// Contact and hook force of the last step, N.
+    pub force: DVec3,
+    /// Contact and hook torque of the last step, N m.
+    pub torque: DVec3,
+    /// First sphere index.
+    pub first_sphere: u32,
+    /// Number of spheres.
+    pub sphere_count: u32,
+    /// Dynamic or kinematic.
+    pub kind: BodyKind,
+}
+
+impl Body {
+    /// A zeroed body, for const storage initialisation.
+    pub const ZERO: Body = Body {
+        position: DVec3::ZERO,
+        velocity: DVec3::ZERO,
+        orientation: DQuat::IDENTITY,
+        angular_momentum: DVec3::ZERO,
+        angular_velocity: DVec3::ZERO,
+        mass: 0.0,
+        inv_mass: 0.0,
+        inertia: DVec3::ZERO,
+        min_inertia: 0.0,
+        force: DVec3::ZERO,
+        torque: DVec3::ZERO,
+        first_sphere: 0,
+        sphere_count: 0,
+        kind: BodyKind::Dynamic,
+    };
+
+    /// Whether the principal moments are equal (a sphere, or a clump with cubic symmetry), which
+    /// lets the rotation take the cheap exact path.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        self.inertia.x == self.inertia.y && self.inertia.y == self.inertia.z
+    }
+
+    /// ω = R I⁻¹ Rᵀ L.
+    #[inline]
+    pub fn omega_from_momentum(&self) -> DVec3 {
+        if self.is_isotropic() {
+            return self.angular_momentum / self.inertia.x;
+        }
+        let lb = self.orientation.inverse() * self.angular_momentum;
+        self.orientation * (lb / self.inertia)
+    }
+
+    /// L = R I Rᵀ ω.
+    pub fn momentum_from_omega(&self, omega: DVec3) -> DVec3 {
+        let wb = self.orientation.inverse() * omega;
+        self.orientation * (wb * self.inertia)
+    }
+
+    /// Translational plus rotational kinetic energy, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.velocity.length_squared()
+            + 0.5 * self.angular_momentum.dot(self.angular_velocity)
+    }
+}
+
+/// Rotation by angle `theta` about the unit axis `axis` through the Cayley map: exactly a rotation
+/// (orthogonal, no trigonometry), by the angle 2 atan(θ/2) = θ − θ³/12 + ….
+#[inline(always)]
+pub(crate) fn cayley(axis_times_angle: DVec3) -> DQuat {
+    let h = 0.5 * axis_times_angle;
+    let c = 1.0 / libm::sqrt(1.0 + h.length_squared());
+    DQuat::from_xyzw(h.x * c, h.y * c, h.z * c, c)
+}
+
+/// Torque-free rotation of an anisotropic body over `dt` by the symmetric splitting of
+/// Dullweber, Leimkuhler & McLachlan (1997): x(dt/2) y(dt/2) z(dt) y(dt/2) x(dt/2), each a rotation
+/// about one principal axis. The world-frame angular momentum is untouched (conserved exactly),
+/// energy is conserved to O(dt²) without drift; the tennis-racket instability is reproduced.
+pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
+    let mut q = q;
+    let mut lb = q.inverse() * l_world;
+    let inv = DVec3::ONE / inertia;
+    let mut sub = |k: usize, h: f64| {
+        let theta = lb[k] * inv[k] * h;
+        let mut axis = DVec3::ZERO;
+        axis[k] = theta;
+        let r = cayley(axis);
+        q = q * r;
+        lb = r.inverse() * lb;
+    };
+    sub(0, 0.5 * dt);
+    sub(1, 0.5 * dt);
+    sub(2, dt);
+    sub(1, 0.5 * dt);
+    sub(0, 0.5 * dt);
+    q.normalize()
+}

@@ -1,0 +1,69 @@
+//! The [`Rig`] trait: an experiment as a simulation (sets up a world, drives walls through
+//! phases, measures named outputs), and [`run_rig`], the generic driver every front end uses.
+
+use crate::contact::{ContactModel, Hooks};
+use crate::error::{Error, StepError};
+use crate::world::World;
+
+/// One measured output of a rig.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OutputSpec {
+    /// JSON key, with its unit in the name where it has one (`max_shear_stress_kpa`).
+    pub key: &'static str,
+    /// Unit, e.g. `"kPa"` or `"1"`.
+    pub unit: &'static str,
+    /// One line on what it is.
+    pub doc: &'static str,
+}
+
+/// What a rig tells the driver after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// Keep stepping.
+    Continue,
+    /// The experiment is over; outputs are ready.
+    Done,
+}
+
+/// An experiment. A rig owns its phase state (so that a checkpoint of the rig plus the world
+/// resumes it), never the world itself.
+pub trait Rig {
+    /// Name as the command line spells it (`free-fall`, `direct-shear`).
+    fn name(&self) -> &'static str;
+    /// The outputs it measures.
+    fn outputs(&self) -> &'static [OutputSpec];
+    /// Populate an empty world: materials are already set, add bodies and walls.
+    fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error>;
+    /// Called after every step: drive walls, advance phases, record measurements.
+    fn control(&mut self, world: &mut World<'_>) -> Control;
+    /// The value of output `key` once done (or the current estimate), `None` if unknown.
+    fn output(&self, key: &str) -> Option<f64>;
+    /// Name of the current phase, for progress displays.
+    fn phase(&self) -> &'static str {
+        "run"
+    }
+    /// Upper bound on the steps the rig needs, for progress bars and a runaway guard.
+    fn max_steps(&self, world: &World<'_>) -> u64;
+}
+
+/// Drive `rig` in `world` until it is done or `max_steps` pass; returns the steps taken. The
+/// `on_step` callback sees the world after each step (progress, series, checkpoints) and may stop
+/// the run early by returning `false`.
+pub fn run_rig<R: Rig + ?Sized, M: ContactModel, H: Hooks>(
+    rig: &mut R,
+    world: &mut World<'_>,
+    model: &M,
+    hooks: &mut H,
+    max_steps: u64,
+    mut on_step: impl FnMut(&World<'_>, &R) -> bool,
+) -> Result<u64, StepError> {
+    let mut n = 0;
+    while n < max_steps {
+        world.step(model, hooks)?;
+        n += 1;
+        if rig.control(world) == Control::Done || !on_step(world, rig) {
+            break;
+        }
+    }
+    Ok(n)
+}

@@ -1,0 +1,203 @@
+//! Walls: infinite planes, finite rectangles and inner cylinder surfaces, each with a material,
+//! a prescribed translation and rotation, and the force and torque they receive.
+
+use glam::DVec3;
+
+/// The geometry of a wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum WallShape {
+    /// Half-space boundary: spheres live on the side `normal` points to.
+    Plane {
+        /// A point of the plane, m.
+        point: DVec3,
+        /// Unit normal towards the particles.
+        normal: DVec3,
+    },
+    /// A two-sided finite rectangle (edges and corners included).
+    Rectangle {
+        /// Centre, m.
+        center: DVec3,
+        /// Unit normal.
+        normal: DVec3,
+        /// Unit in-plane axis; the other is `normal × u`.
+        u: DVec3,
+        /// Half extents along `u` and along `normal × u`, m.
+        half_extents: [f64; 2],
+    },
+    /// The inside surface of a cylinder (particles inside), open at both ends.
+    Cylinder {
+        /// Centre of the axis segment, m.
+        center: DVec3,
+        /// Unit axis.
+        axis: DVec3,
+        /// Radius, m.
+        radius: f64,
+        /// Half the length along the axis, m.
+        half_length: f64,
+    },
+}
+
+/// Where a sphere centre sits relative to a wall surface.
+#[derive(Clone, Copy, Debug)]
+pub struct WallProximity {
+    /// Unit normal from the wall towards the sphere centre.
+    pub normal: DVec3,
+    /// Distance from the surface to the centre (negative: the centre is behind a plane).
+    pub distance: f64,
+}
+
+impl WallShape {
+    /// Proximity of a point, or `None` when the point cannot touch this wall (beyond a cylinder's
+    /// ends, or more than `reach` behind a plane).
+    #[inline]
+    pub fn proximity(&self, p: DVec3, reach: f64) -> Option<WallProximity> {
+        match *self {
+            WallShape::Plane { point, normal } => {
+                let distance = (p - point).dot(normal);
+                (distance > -reach).then_some(WallProximity { normal, distance })
+            }
+            WallShape::Rectangle { center, normal, u, half_extents } => {
+                let v = normal.cross(u);
+                let d = p - center;
+                let a = d.dot(u).clamp(-half_extents[0], half_extents[0]);
+                let b = d.dot(v).clamp(-half_extents[1], half_extents[1]);
+                let closest = center + a * u + b * v;
+                let off = p - closest;
+                let dist = off.length();
+                let h = d.dot(normal);
+                let n = if dist > 1e-12 * (half_extents[0] + half_extents[1]) {
+                    off / dist
+                } else if h >= 0.0 {
+                    normal
+                } else {
+                    -normal
+                };
+                Some(WallProximity { normal: n, distance: dist })
+            }
+            WallShape::Cylinder { center, axis, radius, half_length } => {
+                let d = p - center;
+                let h = d.dot(axis);
+                if h.abs() > half_length {
+                    return None;
+                }
+                let radial = d - h * axis;
+                let rho = radial.length();
+                if rho < 1e-300 {
+                    return None;
+                }
+                Some(WallProximity { normal: -radial / rho, distance: radius - rho })
+            }
+        }
+    }
+
+    /// The shape moved by `shift` and rotated by `rot` about `pivot`.
+    pub fn moved(&self, shift: DVec3, rot: glam::DQuat, pivot: DVec3) -> WallShape {
+        let tp = |x: DVec3| pivot + shift + rot * (x - pivot);
+        match *self {
+            WallShape::Plane { point, normal } => {
+                WallShape::Plane { point: tp(point), normal: (rot * normal).normalize() }
+            }
+            WallShape::Rectangle { center, normal, u, half_extents } => WallShape::Rectangle {
+                center: tp(center),
+                normal: (rot * normal).normalize(),
+                u: (rot * u).normalize(),
+                half_extents,
+            },
+            WallShape::Cylinder { center, axis, radius, half_length } => WallShape::Cylinder {
+                center: tp(center),
+                axis: (rot * axis).normalize(),
+                radius,
+                half_length,
+            },
+        }
+    }
+
+    /// Largest distance of the shape from `pivot` that matters for rotation bounds (planes are
+    /// unbounded: any rotation of them counts as infinite displacement).
+    fn reach_from(&self, pivot: DVec3) -> f64 {
+        match *self {
+            WallShape::Plane { .. } => f64::INFINITY,
+            WallShape::Rectangle { center, half_extents, .. } => {
+                (center - pivot).length() + libm::hypot(half_extents[0], half_extents[1])
+            }
+            WallShape::Cylinder { center, radius, half_length, .. } => {
+                (center - pivot).length() + libm::hypot(radius, half_length)
+            }
+        }
+    }
+}
+
+/// A wall with its material, motion and the load it receives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Wall {
+    /// Geometry (current position).
+    pub shape: WallShape,
+    /// Material index.
+    pub material: u8,
+    /// Prescribed velocity, m/s.
+    pub velocity: DVec3,
+    /// Prescribed angular velocity about `pivot`, rad/s.
+    pub angular_velocity: DVec3,
+    /// Point the wall rotates about and torques are measured about; moves with the wall.
+    pub pivot: DVec3,
+    /// Force the particles exert on the wall in the last step, N.
+    pub force: DVec3,
+    /// Torque the particles exert on the wall about `pivot` in the last step, N m.
+    pub torque: DVec3,
+    /// Whether the wall takes part in contacts (rigs switch baffles off by this).
+    pub enabled: bool,
+    /// Upper bound of how far the surface moved since the last pair-list build, m.
+    pub(crate) moved: f64,
+}
+
+impl Wall {
+    /// A static wall of `shape` and `material`, pivot at the shape's reference point.
+    pub fn new(shape: WallShape, material: u8) -> Self {
+        let pivot = match shape {
+            WallShape::Plane { point, .. } => point,
+            WallShape::Rectangle { center, .. } | WallShape::Cylinder { center, .. } => center,
+        };
+        Wall {
+            shape,
+            material,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+            pivot,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            enabled: true,
+            moved: 0.0,
+        }
+    }
+
+    /// An infinite plane through `point` with unit `normal` towards the particles.
+    pub fn plane(point: DVec3, normal: DVec3, material: u8) -> Self {
+        Wall::new(WallShape::Plane { point, normal: normal.normalize() }, material)
+    }
+
+    /// Velocity of the wall surface at world point `x`.
+    #[inline(always)]
+    pub fn velocity_at(&self, x: DVec3) -> DVec3 {
+        self.velocity + self.angular_velocity.cross(x - self.pivot)
+    }
+
+    /// Advance the prescribed motion by `dt`.
+    pub(crate) fn advance(&mut self, dt: f64) {
+        let shift = self.velocity * dt;
+        let turn = self.angular_velocity * dt;
+        if turn == DVec3::ZERO {
+            if shift == DVec3::ZERO {
+                return;
+            }
+            self.shape = self.shape.moved(shift, glam::DQuat::IDENTITY, self.pivot);
+            self.moved += shift.length();
+        } else {
+            let rot = crate::body::cayley(turn);
+            self.moved += shift.length() + turn.length() * self.shape.reach_from(self.pivot);
+            self.shape = self.shape.moved(shift, rot, self.pivot);
+        }
+        self.pivot += shift;
+    }
+}

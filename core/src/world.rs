@@ -1,0 +1,1119 @@
+//! The world: caller-supplied storage, the Verlet pair list, the force pipeline and the
+//! integrator.
+//!
+//! # One time step
+//! 1. Half-kick of velocity and angular momentum with last step's forces, drift of positions,
+//!    rotation (exact splitting for anisotropic clumps), walls advance.
+//! 2. Sphere world positions; if any sphere moved more than half the skin (plus wall motion)
+//!    since the last build, the pair list is rebuilt from a cell grid and histories carried over.
+//! 3. Every listed pair within reach is evaluated by the [`ContactModel`]; pairs that opened
+//!    drop their history.
+//! 4. Forces are summed per body in a canonical order (own pairs by partner index, then reverse
+//!    pairs by owner index, then walls), so the result never depends on when the list was rebuilt
+//!    or on how many threads evaluated the pairs.
+//! 5. Hooks add body forces; second half-kick.
+
+use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free};
+use crate::contact::{ContactForce, ContactGeometry, ContactModel, History, HookContext, Hooks};
+use crate::error::{Error, ParamError, Partner, StepError, check};
+use crate::material::MaterialTable;
+use crate::wall::Wall;
+use glam::DVec3;
+
+/// Most walls a world holds.
+pub const MAX_WALLS: usize = 16;
+
+/// Global settings of a world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct WorldConfig {
+    /// Gravity, m/s².
+    pub gravity: DVec3,
+    /// Time step, s.
+    pub dt: f64,
+    /// Lower corner of the region the cell grid covers (spheres outside still work, slower), m.
+    pub domain_min: DVec3,
+    /// Upper corner of the grid region, m.
+    pub domain_max: DVec3,
+    /// Verlet skin: pairs closer than touching + skin are listed, m.
+    pub skin: f64,
+    /// An overlap above this fraction of the smaller radius stops the step with a diagnosis.
+    pub max_overlap_fraction: f64,
+}
+
+impl WorldConfig {
+    /// Defaults for a domain: Earth gravity in −z, skin 0.5 mm, overlap guard 20 %.
+    pub fn new(dt: f64, domain_min: DVec3, domain_max: DVec3) -> Self {
+        WorldConfig {
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            dt,
+            domain_min,
+            domain_max,
+            skin: 5e-4,
+            max_overlap_fraction: 0.2,
+        }
+    }
+
+    /// Range checks with named fields.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("dt", self.dt, self.dt > 0.0, "(0, inf) s")?;
+        check("skin", self.skin, self.skin > 0.0, "(0, inf) m")?;
+        let f = self.max_overlap_fraction;
+        check("max_overlap_fraction", f, f > 0.0 && f <= 1.0, "(0, 1]")?;
+        for k in 0..3 {
+            let ext = self.domain_max[k] - self.domain_min[k];
+            check("domain extent", ext, ext > 0.0, "(0, inf) m")?;
+        }
+        if !self.gravity.is_finite() {
+            return Err(ParamError { field: "gravity", value: f64::NAN, range: "finite" });
+        }
+        Ok(())
+    }
+}
+
+/// A sphere of the world: the hot data of the contact search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Sphere {
+    /// World position of the centre, m.
+    pub position: DVec3,
+    /// Radius, m.
+    pub radius: f64,
+    /// Owning body.
+    pub body: u32,
+    /// Material index.
+    pub material: u8,
+    /// Centre in the body frame, m.
+    pub offset: DVec3,
+}
+
+impl Sphere {
+    /// A zeroed sphere, for const storage initialisation.
+    pub const ZERO: Sphere =
+        Sphere { position: DVec3::ZERO, radius: 0.0, body: 0, material: 0, offset: DVec3::ZERO };
+}
+
+/// A listed sphere–sphere pair (`i < j`) with its history and last force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Pair {
+    /// Lower sphere index.
+    pub i: u32,
+    /// Higher sphere index.
+    pub j: u32,
+    /// Whether the pair is in contact (within the model's range) this step.
+    pub active: bool,
+    /// Contact history.
+    pub history: History,
+    /// Force on sphere `i` (opposite on `j`), N.
+    pub force: DVec3,
+    /// Torque on the body of `i` about its centre of mass, N m.
+    pub torque_i: DVec3,
+    /// Torque on the body of `j` about its centre of mass, N m.
+    pub torque_j: DVec3,
+}
+
+impl Pair {
+    /// A zeroed pair, for const storage initialisation.
+    pub const ZERO: Pair = Pair {
+        i: 0,
+        j: 0,
+        active: false,
+        history: History { tangential: DVec3::ZERO, rolling: DVec3::ZERO, extra: [0.0; 2] },
+        force: DVec3::ZERO,
+        torque_i: DVec3::ZERO,
+        torque_j: DVec3::ZERO,
+    };
+}
+
+/// A listed sphere–wall pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct WallPair {
+    /// Sphere index.
+    pub sphere: u32,
+    /// Wall index.
+    pub wall: u16,
+    /// Whether in contact this step.
+    pub active: bool,
+    /// Contact history.
+    pub history: History,
+    /// Force on the sphere (opposite on the wall), N.
+    pub force: DVec3,
+    /// Torque on the sphere's body, N m.
+    pub torque_i: DVec3,
+    /// Contact point, m.
+    pub point: DVec3,
+}
+
+impl WallPair {
+    /// A zeroed wall pair, for const storage initialisation.
+    pub const ZERO: WallPair = WallPair {
+        sphere: 0,
+        wall: 0,
+        active: false,
+        history: Pair::ZERO.history,
+        force: DVec3::ZERO,
+        torque_i: DVec3::ZERO,
+        point: DVec3::ZERO,
+    };
+}
+
+/// Per-sphere bookkeeping of the pair list (ranges into the pair, reverse and wall lists).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SphereAux {
+    pair_start: u32,
+    pair_end: u32,
+    rev_start: u32,
+    rev_end: u32,
+    wall_start: u32,
+    wall_end: u32,
+    cell: u32,
+    sorted: u32,
+    ref_position: DVec3,
+}
+
+impl SphereAux {
+    /// A zeroed entry, for const storage initialisation.
+    pub const ZERO: SphereAux = SphereAux {
+        pair_start: 0,
+        pair_end: 0,
+        rev_start: 0,
+        rev_end: 0,
+        wall_start: 0,
+        wall_end: 0,
+        cell: 0,
+        sorted: 0,
+        ref_position: DVec3::ZERO,
+    };
+}
+
+/// The buffers a world works in, supplied by the caller (a static on a controller, `Vec`s on a
+/// workstation). Capacities: bodies, spheres (and `aux`), pairs (and `reverse`; two pair buffers
+/// are swapped at each rebuild), wall pairs, grid cells (`cells.len() - 1` cells).
+pub struct Buffers<'a> {
+    /// Bodies.
+    pub bodies: &'a mut [Body],
+    /// Spheres.
+    pub spheres: &'a mut [Sphere],
+    /// One entry per sphere.
+    pub aux: &'a mut [SphereAux],
+    /// Pair list.
+    pub pairs: &'a mut [Pair],
+    /// Second pair list (the previous build).
+    pub pairs_back: &'a mut [Pair],
+    /// Reverse index, as long as `pairs`.
+    pub reverse: &'a mut [u32],
+    /// Wall pair list.
+    pub wall_pairs: &'a mut [WallPair],
+    /// Second wall pair list.
+    pub wall_pairs_back: &'a mut [WallPair],
+    /// Grid cell starts.
+    pub cells: &'a mut [u32],
+}
+
+/// Storage for a world of fixed capacity that can live in a `static` (no heap).
+/// `B` bodies, `S` spheres, `P` sphere pairs, `W` wall pairs, `G` grid cells.
+pub struct StaticStorage<
+    const B: usize,
+    const S: usize,
+    const P: usize,
+    const W: usize,
+    const G: usize,
+> {
+    bodies: [Body; B],
+    spheres: [Sphere; S],
+    aux: [SphereAux; S],
+    pairs: [Pair; P],
+    pairs_back: [Pair; P],
+    reverse: [u32; P],
+    wall_pairs: [WallPair; W],
+    wall_pairs_back: [WallPair; W],
+    cells: [u32; G],
+}
+
+impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: usize> Default
+    for StaticStorage<B, S, P, W, G>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: usize>
+    StaticStorage<B, S, P, W, G>
+{
+    /// Zeroed storage; `const`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        StaticStorage {
+            bodies: [Body::ZERO; B],
+            spheres: [Sphere::ZERO; S],
+            aux: [SphereAux::ZERO; S],
+            pairs: [Pair::ZERO; P],
+            pairs_back: [Pair::ZERO; P],
+            reverse: [0; P],
+            wall_pairs: [WallPair::ZERO; W],
+            wall_pairs_back: [WallPair::ZERO; W],
+            cells: [0; G],
+        }
+    }
+
+    /// Lend the buffers to a [`World`].
+    pub fn buffers(&mut self) -> Buffers<'_> {
+        Buffers {
+            bodies: &mut self.bodies,
+            spheres: &mut self.spheres,
+            aux: &mut self.aux,
+            pairs: &mut self.pairs,
+            pairs_back: &mut self.pairs_back,
+            reverse: &mut self.reverse,
+            wall_pairs: &mut self.wall_pairs,
+            wall_pairs_back: &mut self.wall_pairs_back,
+            cells: &mut self.cells,
+        }
+    }
+}
+
+/// Bytes of storage per body, sphere, pair and wall pair: what a world costs.
+pub const BYTES_PER_BODY: usize = core::mem::size_of::<Body>();
+/// Bytes per sphere (sphere plus its list bookkeeping).
+pub const BYTES_PER_SPHERE: usize =
+    core::mem::size_of::<Sphere>() + core::mem::size_of::<SphereAux>();
+/// Bytes per listed pair (two buffers plus the reverse index).
+pub const BYTES_PER_PAIR: usize = 2 * core::mem::size_of::<Pair>() + 4;
+/// Bytes per listed wall pair (two buffers).
+pub const BYTES_PER_WALL_PAIR: usize = 2 * core::mem::size_of::<WallPair>();
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Grid {
+    origin: DVec3,
+    inv_cell: f64,
+    dims: [u32; 3],
+}
+
+impl Grid {
+    #[inline(always)]
+    fn coords(&self, p: DVec3) -> [u32; 3] {
+        let r = (p - self.origin) * self.inv_cell;
+        let c = |x: f64, n: u32| -> u32 {
+            if x <= 0.0 || x.is_nan() {
+                0
+            } else {
+                (x as u32).min(n - 1)
+            }
+        };
+        [c(r.x, self.dims[0]), c(r.y, self.dims[1]), c(r.z, self.dims[2])]
+    }
+    #[inline(always)]
+    fn index(&self, c: [u32; 3]) -> u32 {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+}
+
+/// Counters of what the last steps did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// Sphere–sphere pairs in contact in the last step.
+    pub contacts: usize,
+    /// Sphere–wall pairs in contact in the last step.
+    pub wall_contacts: usize,
+    /// Listed sphere pairs (contacts plus near misses).
+    pub listed_pairs: usize,
+    /// Pair-list builds since the world was made.
+    pub rebuilds: u64,
+    /// Largest overlap / smaller radius seen in the last step.
+    pub max_overlap_fraction: f64,
+}
+
+/// A DEM world in caller-supplied storage.
+pub struct World<'a> {
+    buf: Buffers<'a>,
+    n_bodies: usize,
+    n_spheres: usize,
+    n_pairs: usize,
+    n_wall_pairs: usize,
+    walls: heapless::Vec<Wall, MAX_WALLS>,
+    materials: MaterialTable,
+    config: WorldConfig,
+    time: f64,
+    steps: u64,
+    max_radius: f64,
+    built_range: f64,
+    needs_build: bool,
+    grid: Grid,
+    stats: StepStats,
+}
+
+impl<'a> World<'a> {
+    /// A world over `buffers`. Buffer lengths are the capacities; every material pair used must
+    /// have an interaction in `materials`.
+    pub fn new(
+        buffers: Buffers<'a>,
+        config: WorldConfig,
+        materials: MaterialTable,
+    ) -> Result<Self, Error> {
+        config.validate()?;
+        if buffers.aux.len() < buffers.spheres.len() {
+            return Err(Error::Capacity { what: "sphere aux", capacity: buffers.aux.len() });
+        }
+        if buffers.reverse.len() < buffers.pairs.len()
+            || buffers.pairs_back.len() < buffers.pairs.len()
+        {
+            return Err(Error::Capacity { what: "pair buffers", capacity: buffers.reverse.len() });
+        }
+        if buffers.wall_pairs_back.len() < buffers.wall_pairs.len() {
+            return Err(Error::Capacity {
+                what: "wall pair buffers",
+                capacity: buffers.wall_pairs_back.len(),
+            });
+        }
+        if buffers.cells.len() < 2 {
+            return Err(Error::Capacity { what: "grid cells", capacity: buffers.cells.len() });
+        }
+        if let Some((a, _)) = materials.missing_pair() {
+            return Err(Error::UnknownMaterial { index: a as usize, count: materials.len() });
+        }
+        Ok(World {
+            buf: buffers,
+            n_bodies: 0,
+            n_spheres: 0,
+            n_pairs: 0,
+            n_wall_pairs: 0,
+            walls: heapless::Vec::new(),
+            materials,
+            config,
+            time: 0.0,
+            steps: 0,
+            max_radius: 0.0,
+            built_range: 0.0,
+            needs_build: true,
+            grid: Grid::default(),
+            stats: StepStats::default(),
+        })
+    }
+
+    /// Add a rigid body made of `spheres` (body frame, centred on the centre of mass).
+    pub fn add_body(&mut self, desc: BodyDesc, spheres: &[SphereDef]) -> Result<u32, Error> {
+        if self.n_bodies >= self.buf.bodies.len() {
+            return Err(Error::Capacity { what: "bodies", capacity: self.buf.bodies.len() });
+        }
+        if self.n_spheres + spheres.len() > self.buf.spheres.len() {
+            return Err(Error::Capacity { what: "spheres", capacity: self.buf.spheres.len() });
+        }
+        check("mass", desc.mass, desc.mass > 0.0, "(0, inf) kg")?;
+        for k in 0..3 {
+            check("inertia", desc.inertia[k], desc.inertia[k] > 0.0, "(0, inf) kg m^2")?;
+        }
+        if !(desc.position.is_finite() && desc.velocity.is_finite()) {
+            return Err(ParamError { field: "position", value: f64::NAN, range: "finite" }.into());
+        }
+        if spheres.is_empty() {
+            return Err(Error::Capacity { what: "spheres per body (none given)", capacity: 0 });
+        }
+        for s in spheres {
+            check("radius", s.radius, s.radius > 0.0, "(0, inf) m")?;
+            if s.material as usize >= self.materials.len() {
+                return Err(Error::UnknownMaterial {
+                    index: s.material as usize,
+                    count: self.materials.len(),
+                });
+            }
+        }
+        let id = self.n_bodies as u32;
+        let q = desc.orientation.normalize();
+        let mut body = Body {
+            position: desc.position,
+            velocity: desc.velocity,
+            orientation: q,
+            angular_momentum: DVec3::ZERO,
+            angular_velocity: desc.angular_velocity,
+            mass: desc.mass,
+            inv_mass: if desc.kind == BodyKind::Dynamic { 1.0 / desc.mass } else { 0.0 },
+            inertia: desc.inertia,
+            min_inertia: desc.inertia.min_element(),
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            first_sphere: self.n_spheres as u32,
+            sphere_count: spheres.len() as u32,
+            kind: desc.kind,
+        };
+        body.angular_momentum = body.momentum_from_omega(desc.angular_velocity);
+        for s in spheres {
+            self.buf.spheres[self.n_spheres] = Sphere {
+                position: desc.position + q * s.offset,
+                radius: s.radius,
+                body: id,
+                material: s.material,
+                offset: s.offset,
+            };
+            self.buf.aux[self.n_spheres] = SphereAux::ZERO;
+            self.n_spheres += 1;
+            self.max_radius = self.max_radius.max(s.radius);
+        }
+        self.buf.bodies[self.n_bodies] = body;
+        self.n_bodies += 1;
+        self.needs_build = true;
+        Ok(id)
+    }
+
+    /// Add a wall; returns its index.
+    pub fn add_wall(&mut self, wall: Wall) -> Result<u16, Error> {
+        if wall.material as usize >= self.materials.len() {
+            return Err(Error::UnknownMaterial {
+                index: wall.material as usize,
+                count: self.materials.len(),
+            });
+        }
+        let id = self.walls.len() as u16;
+        self.walls.push(wall).map_err(|_| Error::Capacity { what: "walls", capacity: MAX_WALLS })?;
+        self.needs_build = true;
+        Ok(id)
+    }
+
+    /// The bodies.
+    pub fn bodies(&self) -> &[Body] {
+        &self.buf.bodies[..self.n_bodies]
+    }
+
+    /// The bodies, to set velocities or positions (the pair list notices moves by itself).
+    pub fn bodies_mut(&mut self) -> &mut [Body] {
+        &mut self.buf.bodies[..self.n_bodies]
+    }
+
+    /// The spheres.
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.buf.spheres[..self.n_spheres]
+    }
+
+    /// The walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// The walls, to drive them (velocity, angular velocity, enabled).
+    pub fn walls_mut(&mut self) -> &mut [Wall] {
+        self.needs_build = true;
+        &mut self.walls
+    }
+
+    /// The listed sphere pairs (filter on `active` for contacts).
+    pub fn pairs(&self) -> &[Pair] {
+        &self.buf.pairs[..self.n_pairs]
+    }
+
+    /// The listed sphere–wall pairs.
+    pub fn wall_pairs(&self) -> &[WallPair] {
+        &self.buf.wall_pairs[..self.n_wall_pairs]
+    }
+
+    /// Material table.
+    pub fn materials(&self) -> &MaterialTable {
+        &self.materials
+    }
+
+    /// Replace the material table (calibration); every used pair must be set.
+    pub fn set_materials(&mut self, materials: MaterialTable) -> Result<(), Error> {
+        if let Some((a, _)) = materials.missing_pair() {
+            return Err(Error::UnknownMaterial { index: a as usize, count: materials.len() });
+        }
+        self.materials = materials;
+        Ok(())
+    }
+
+    /// Settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// Change settings (a rig switching profile); validated.
+    pub fn set_config(&mut self, config: WorldConfig) -> Result<(), ParamError> {
+        config.validate()?;
+        self.config = config;
+        self.needs_build = true;
+        Ok(())
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+
+    /// Restore time and step counter (resuming from a checkpoint).
+    pub fn set_clock(&mut self, time: f64, steps: u64) {
+        self.time = time;
+        self.steps = steps;
+    }
+
+    /// What the last step did.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// Total kinetic energy of dynamic bodies, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.bodies()
+            .iter()
+            .filter(|b| b.kind == BodyKind::Dynamic)
+            .map(Body::kinetic_energy)
+            .sum()
+    }
+
+    /// The Rayleigh time step of the smallest sphere in the world, s (the stable-step reference
+    /// printed in diagnoses; EDEM suggests 10–40 % of it).
+    pub fn rayleigh_time_step(&self) -> f64 {
+        let mut t = f64::INFINITY;
+        for s in self.spheres() {
+            if let Some(m) = self.materials.material(s.material) {
+                t = t.min(crate::timestep::rayleigh_time_step(s.radius, m));
+            }
+        }
+        t
+    }
+
+    /// Histories of all active contacts, for checkpoints: `(i, j, history)` of sphere pairs.
+    pub fn contact_histories(&self) -> impl Iterator<Item = (u32, u32, History)> + '_ {
+        self.pairs().iter().filter(|p| p.active).map(|p| (p.i, p.j, p.history))
+    }
+
+    /// Histories of all active wall contacts: `(sphere, wall, history)`.
+    pub fn wall_contact_histories(&self) -> impl Iterator<Item = (u32, u16, History)> + '_ {
+        self.wall_pairs().iter().filter(|p| p.active).map(|p| (p.sphere, p.wall, p.history))
+    }
+
+    /// Restore contact histories (after re-adding bodies and walls from a checkpoint). Pairs are
+    /// listed first; histories of pairs not within reach are ignored. Input must be sorted by
+    /// `(i, j)` and `(sphere, wall)`, as the iterators above yield them.
+    pub fn restore_histories(
+        &mut self,
+        pairs: impl Iterator<Item = (u32, u32, History)>,
+        wall_pairs: impl Iterator<Item = (u32, u16, History)>,
+        range: f64,
+    ) -> Result<(), StepError> {
+        self.rebuild(range)?;
+        for (i, j, h) in pairs {
+            let a = self.buf.aux[i as usize];
+            for p in &mut self.buf.pairs[a.pair_start as usize..a.pair_end as usize] {
+                if p.j == j {
+                    p.history = h;
+                    p.active = true;
+                }
+            }
+        }
+        for (s, w, h) in wall_pairs {
+            let a = self.buf.aux[s as usize];
+            for p in &mut self.buf.wall_pairs[a.wall_start as usize..a.wall_end as usize] {
+                if p.wall == w {
+                    p.history = h;
+                    p.active = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Restore the forces of the last step (checkpoints), so the first half-kick after a resume
+    /// is the one the uninterrupted run would have made.
+    pub fn set_body_forces(&mut self, body: usize, force: DVec3, torque: DVec3) {
+        if let Some(b) = self.buf.bodies[..self.n_bodies].get_mut(body) {
+            b.force = force;
+            b.torque = torque;
+        }
+    }
+
+    /// Advance one time step with contact model `model` and hooks `hooks`.
+    pub fn step<M: ContactModel, H: Hooks>(
+        &mut self,
+        model: &M,
+        hooks: &mut H,
+    ) -> Result<(), StepError> {
+        let dt = self.config.dt;
+        let g = self.config.gravity;
+        let range = model.capabilities().range;
+
+        // 1. Half-kick and drift.
+        for b in &mut self.buf.bodies[..self.n_bodies] {
+            match b.kind {
+                BodyKind::Dynamic => {
+                    b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
+                    b.angular_momentum += b.torque * (0.5 * dt);
+                    b.position += b.velocity * dt;
+                    if b.is_isotropic() {
+                        b.angular_velocity = b.angular_momentum / b.inertia.x;
+                        if b.sphere_count > 1 {
+                            b.orientation = (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                        }
+                    } else {
+                        b.orientation =
+                            rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
+                        b.angular_velocity = b.omega_from_momentum();
+                    }
+                }
+                BodyKind::Kinematic => {
+                    b.position += b.velocity * dt;
+                    if b.angular_velocity != DVec3::ZERO {
+                        b.orientation = (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                    }
+                }
+            }
+        }
+        let mut wall_moved: f64 = 0.0;
+        for w in &mut self.walls {
+            w.advance(dt);
+            wall_moved = wall_moved.max(w.moved);
+        }
+
+        // 2. Sphere positions and the rebuild test.
+        let mut max_disp2: f64 = 0.0;
+        {
+            let bodies = &self.buf.bodies[..self.n_bodies];
+            let aux = &self.buf.aux[..self.n_spheres];
+            for (s, a) in self.buf.spheres[..self.n_spheres].iter_mut().zip(aux) {
+                let b = &bodies[s.body as usize];
+                s.position = if b.sphere_count == 1 {
+                    b.position + s.offset
+                } else {
+                    b.position + b.orientation * s.offset
+                };
+                max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
+            }
+        }
+        let half_skin = 0.5 * self.config.skin;
+        if self.needs_build
+            || range != self.built_range
+            || libm::sqrt(max_disp2) + wall_moved >= half_skin
+        {
+            self.rebuild(range)?;
+        }
+        self.time += dt;
+        self.steps += 1;
+
+        // 3. Pair forces.
+        let overlap_error = self.evaluate_pairs(model, range);
+
+        // 4. Sum per body in canonical order; wall reactions.
+        self.reduce();
+
+        // 5. Hooks, second half-kick.
+        {
+            let mut ctx = HookContext {
+                time: self.time,
+                step: self.steps,
+                bodies: &mut self.buf.bodies[..self.n_bodies],
+                spheres: &self.buf.spheres[..self.n_spheres],
+                walls: &self.walls,
+            };
+            hooks.after_forces(&mut ctx);
+        }
+        let mut bad = None;
+        for (k, b) in self.buf.bodies[..self.n_bodies].iter_mut().enumerate() {
+            if b.kind == BodyKind::Dynamic {
+                b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
+                b.angular_momentum += b.torque * (0.5 * dt);
+                b.angular_velocity = b.omega_from_momentum();
+                if bad.is_none() && !(b.position.is_finite() && b.velocity.is_finite() && b.angular_momentum.is_finite()) {
+                    bad = Some(k as u32);
+                }
+            }
+        }
+        if let Some(body) = bad {
+            return Err(StepError::NonFinite { body, step: self.steps });
+        }
+        match overlap_error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn evaluate_pairs<M: ContactModel>(&mut self, model: &M, range: f64) -> Option<StepError> {
+        let dt = self.config.dt;
+        let guard = self.config.max_overlap_fraction;
+        let bodies = &self.buf.bodies[..self.n_bodies];
+        let spheres = &self.buf.spheres[..self.n_spheres];
+        let mats = &self.materials;
+        let mut contacts = 0usize;
+        let mut worst: f64 = 0.0;
+        let mut err = None;
+        for p in &mut self.buf.pairs[..self.n_pairs] {
+            let si = &spheres[p.i as usize];
+            let sj = &spheres[p.j as usize];
+            let d = si.position - sj.position;
+            let rsum = si.radius + sj.radius;
+            let reach = rsum + range;
+            let d2 = d.length_squared();
+            if d2 >= reach * reach {
+                if p.active {
+                    *p = Pair { i: p.i, j: p.j, ..Pair::ZERO };
+                }
+                continue;
+            }
+            let dist = libm::sqrt(d2);
+            let n = d / dist;
+            let overlap = rsum - dist;
+            let frac = overlap / si.radius.min(sj.radius);
+            if frac > worst {
+                worst = frac;
+                if frac > guard && err.is_none() {
+                    err = Some(StepError::Overlap {
+                        sphere: p.i,
+                        partner: Partner::Sphere(p.j),
+                        fraction: frac,
+                        step: self.steps,
+                    });
+                }
+            }
+            let bi = &bodies[si.body as usize];
+            let bj = &bodies[sj.body as usize];
+            let point = si.position - n * (si.radius - 0.5 * overlap);
+            let lever_i = point - bi.position;
+            let lever_j = point - bj.position;
+            let rel = (bi.velocity + bi.angular_velocity.cross(lever_i))
+                - (bj.velocity + bj.angular_velocity.cross(lever_j));
+            let geom = ContactGeometry {
+                normal: n,
+                overlap,
+                radius_i: si.radius,
+                radius_j: sj.radius,
+                eff_radius: si.radius * sj.radius / rsum,
+                eff_mass: 1.0 / (bi.inv_mass + bj.inv_mass),
+                point,
+                lever_i,
+                lever_j,
+                rel_velocity: rel,
+                omega_i: bi.angular_velocity,
+                omega_j: bj.angular_velocity,
+                mass_i: if bi.inv_mass > 0.0 { bi.mass } else { f64::INFINITY },
+                mass_j: if bj.inv_mass > 0.0 { bj.mass } else { f64::INFINITY },
+                inertia_i: if bi.inv_mass > 0.0 { bi.min_inertia } else { f64::INFINITY },
+                inertia_j: if bj.inv_mass > 0.0 { bj.min_inertia } else { f64::INFINITY },
+                dt,
+                material_i: si.material,
+                material_j: sj.material,
+                wall: false,
+            };
+            project_history(&mut p.history, n);
+            let mut out = ContactForce::default();
+            model.force(&geom, mats.pair(si.material, sj.material), &mut p.history, &mut out);
+            let f = n * out.normal + out.tangential;
+            p.force = f;
+            p.torque_i = lever_i.cross(f) + out.torque_i;
+            p.torque_j = -lever_j.cross(f) + out.torque_j;
+            p.active = true;
+            contacts += 1;
+        }
+
+        let mut wall_contacts = 0usize;
+        let walls = &self.walls;
+        for p in &mut self.buf.wall_pairs[..self.n_wall_pairs] {
+            let s = &spheres[p.sphere as usize];
+            let w = &walls[p.wall as usize];
+            let reach = s.radius + range;
+            let prox = match w.shape.proximity(s.position, reach) {
+                Some(x) if w.enabled && x.distance < reach => x,
+                _ => {
+                    if p.active {
+                        *p = WallPair { sphere: p.sphere, wall: p.wall, ..WallPair::ZERO };
+                    }
+                    continue;
+                }
+            };
+            let n = prox.normal;
+            let overlap = s.radius - prox.distance;
+            let frac = overlap / s.radius;
+            if frac > worst {
+                worst = frac;
+                if frac > guard && err.is_none() {
+                    err = Some(StepError::Overlap {
+                        sphere: p.sphere,
+                        partner: Partner::Wall(p.wall),
+                        fraction: frac,
+                        step: self.steps,
+                    });
+                }
+            }
+            let b = &bodies[s.body as usize];
+            let point = s.position - n * (s.radius - 0.5 * overlap);
+            let lever_i = point - b.position;
+            let rel = b.velocity + b.angular_velocity.cross(lever_i) - w.velocity_at(point);
+            let geom = ContactGeometry {
+                normal: n,
+                overlap,
+                radius_i: s.radius,
+                radius_j: f64::INFINITY,
+                eff_radius: s.radius,
+                eff_mass: if b.inv_mass > 0.0 { b.mass } else { f64::INFINITY },
+                point,
+                lever_i,
+                lever_j: DVec3::ZERO,
+                rel_velocity: rel,
+                omega_i: b.angular_velocity,
+                omega_j: w.angular_velocity,
+                mass_i: if b.inv_mass > 0.0 { b.mass } else { f64::INFINITY },
+                mass_j: f64::INFINITY,
+                inertia_i: if b.inv_mass > 0.0 { b.min_inertia } else { f64::INFINITY },
+                inertia_j: f64::INFINITY,
+                dt,
+                material_i: s.material,
+                material_j: w.material,
+                wall: true,
+            };
+            project_history(&mut p.history, n);
+            let mut out = ContactForce::default();
+            model.force(&geom, mats.pair(s.material, w.material), &mut p.history, &mut out);
+            let f = n * out.normal + out.tangential;
+            p.force = f;
+            p.torque_i = lever_i.cross(f) + out.torque_i;
+            p.point = point;
+            p.active = true;
+            wall_contacts += 1;
+        }
+        self.stats.contacts = contacts;
+        self.stats.wall_contacts = wall_contacts;
+        self.stats.listed_pairs = self.n_pairs;
+        self.stats.max_overlap_fraction = worst;
+        err
+    }
+
+    fn reduce(&mut self) {
+        let pairs = &self.buf.pairs[..self.n_pairs];
+        let wps = &self.buf.wall_pairs[..self.n_wall_pairs];
+        let rev = &self.buf.reverse[..self.n_pairs];
+        let aux = &self.buf.aux[..self.n_spheres];
+        for b in &mut self.buf.bodies[..self.n_bodies] {
+            let mut f = DVec3::ZERO;
+            let mut t = DVec3::ZERO;
+            for a in &aux[b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize] {
+                for p in &pairs[a.pair_start as usize..a.pair_end as usize] {
+                    if p.active {
+                        f += p.force;
+                        t += p.torque_i;
+                    }
+                }
+                for &k in &rev[a.rev_start as usize..a.rev_end as usize] {
+                    let p = &pairs[k as usize];
+                    if p.active {
+                        f -= p.force;
+                        t += p.torque_j;
+                    }
+                }
+                for p in &wps[a.wall_start as usize..a.wall_end as usize] {
+                    if p.active {
+                        f += p.force;
+                        t += p.torque_i;
+                    }
+                }
+            }
+            b.force = f;
+            b.torque = t;
+        }
+        for w in &mut self.walls {
+            w.force = DVec3::ZERO;
+            w.torque = DVec3::ZERO;
+        }
+        for p in wps.iter().filter(|p| p.active) {
+            let w = &mut self.walls[p.wall as usize];
+            w.force -= p.force;
+            w.torque -= (p.point - w.pivot).cross(p.force);
+        }
+    }
+
+    /// Rebuild the pair lists from a cell grid, carrying histories over.
+    fn rebuild(&mut self, range: f64) -> Result<(), StepError> {
+        let n = self.n_spheres;
+        let skin = self.config.skin;
+        let lo = self.config.domain_min;
+        let ext = self.config.domain_max - lo;
+        let mut cell = (2.0 * self.max_radius + range + skin).max(1e-9);
+        let cap = self.buf.cells.len() - 1;
+        let dims = loop {
+            let d = |e: f64| -> u32 { ((e / cell) as u32).clamp(1, 1 << 20) };
+            let dims = [d(ext.x), d(ext.y), d(ext.z)];
+            if (dims[0] as usize) * (dims[1] as usize) * (dims[2] as usize) <= cap {
+                break dims;
+            }
+            cell *= 1.25;
+        };
+        // Points beyond the last cell (or outside the domain) clamp into the edge cells; two points
+        // within `cell` of each other still land in the same or adjacent cells.
+        self.grid = Grid { origin: lo, inv_cell: 1.0 / cell, dims };
+        let grid = self.grid;
+        let nc = (grid.dims[0] * grid.dims[1] * grid.dims[2]) as usize;
+
+        // Counting sort of spheres into cells.
+        let cells = &mut self.buf.cells[..nc + 1];
+        cells.fill(0);
+        let spheres = &self.buf.spheres[..n];
+        let aux = &mut self.buf.aux[..n];
+        for (s, a) in spheres.iter().zip(aux.iter_mut()) {
+            let c = grid.index(grid.coords(s.position));
+            a.cell = c;
+            cells[c as usize + 1] += 1;
+        }
+        for c in 0..nc {
+            cells[c + 1] += cells[c];
+        }
+        for s in 0..n {
+            let c = aux[s].cell as usize;
+            let slot = cells[c] as usize;
+            aux[slot].sorted = s as u32;
+            cells[c] += 1;
+        }
+        for c in (1..=nc).rev() {
+            cells[c] = cells[c - 1];
+        }
+        cells[0] = 0;
+
+        // Sphere pairs, per owner in index order, partners sorted.
+        core::mem::swap(&mut self.buf.pairs, &mut self.buf.pairs_back);
+        let old = &self.buf.pairs_back[..self.n_pairs];
+        let new = &mut *self.buf.pairs;
+        let bodies = &self.buf.bodies[..self.n_bodies];
+        let mut np = 0usize;
+        for s in 0..n {
+            let si = spheres[s];
+            let kin_i = bodies[si.body as usize].inv_mass == 0.0;
+            let c = grid.coords(si.position);
+            let start = np;
+            for dz in -1i32..=1 {
+                let z = c[2] as i32 + dz;
+                if z < 0 || z >= grid.dims[2] as i32 {
+                    continue;
+                }
+                for dy in -1i32..=1 {
+                    let y = c[1] as i32 + dy;
+                    if y < 0 || y >= grid.dims[1] as i32 {
+                        continue;
+                    }
+                    let x0 = (c[0] as i32 - 1).max(0) as u32;
+                    let x1 = (c[0] + 1).min(grid.dims[0] - 1);
+                    // Cells adjacent in x are contiguous in the sorted order: one range.
+                    let first = grid.index([x0, y as u32, z as u32]) as usize;
+                    let last = grid.index([x1, y as u32, z as u32]) as usize;
+                    for k in cells[first]..cells[last + 1] {
+                        let t = aux[k as usize].sorted as usize;
+                        if t <= s {
+                            continue;
+                        }
+                        let st = &spheres[t];
+                        if st.body == si.body {
+                            continue;
+                        }
+                        if kin_i && bodies[st.body as usize].inv_mass == 0.0 {
+                            continue;
+                        }
+                        let cut = si.radius + st.radius + range + skin;
+                        if (si.position - st.position).length_squared() < cut * cut {
+                            if np >= new.len() {
+                                return Err(StepError::Capacity { what: "pairs", capacity: new.len() });
+                            }
+                            new[np] = Pair { i: s as u32, j: t as u32, ..Pair::ZERO };
+                            np += 1;
+                        }
+                    }
+                }
+            }
+            let mine = &mut new[start..np];
+            mine.sort_unstable_by_key(|p| p.j);
+            // Carry histories over: both lists are sorted by partner.
+            let prev = &old[aux[s].pair_start as usize..aux[s].pair_end as usize];
+            let mut k = 0;
+            for p in mine.iter_mut() {
+                while k < prev.len() && prev[k].j < p.j {
+                    k += 1;
+                }
+                if k < prev.len() && prev[k].j == p.j {
+                    *p = prev[k];
+                }
+            }
+            aux[s].pair_start = start as u32;
+            aux[s].pair_end = np as u32;
+        }
+        self.n_pairs = np;
+
+        // Sphere–wall pairs.
+        core::mem::swap(&mut self.buf.wall_pairs, &mut self.buf.wall_pairs_back);
+        let old = &self.buf.wall_pairs_back[..self.n_wall_pairs];
+        let new = &mut *self.buf.wall_pairs;
+        let mut nw = 0usize;
+        for s in 0..n {
+            let si = &spheres[s];
+            let start = nw;
+            let reach = si.radius + range + skin;
+            let prev = &old[aux[s].wall_start as usize..aux[s].wall_end as usize];
+            for (w, wall) in self.walls.iter().enumerate() {
+                if !wall.enabled {
+                    continue;
+                }
+                if let Some(p) = wall.shape.proximity(si.position, reach) {
+                    if p.distance < reach {
+                        if nw >= new.len() {
+                            return Err(StepError::Capacity {
+                                what: "wall pairs",
+                                capacity: new.len(),
+                            });
+                        }
+                        new[nw] = prev
+                            .iter()
+                            .find(|q| q.wall as usize == w)
+                            .copied()
+                            .unwrap_or(WallPair { sphere: s as u32, wall: w as u16, ..WallPair::ZERO });
+                        nw += 1;
+                    }
+                }
+            }
+            aux[s].wall_start = start as u32;
+            aux[s].wall_end = nw as u32;
+        }
+        self.n_wall_pairs = nw;
+
+        // Reverse index: for each sphere, the pairs where it is `j`, ordered by owner.
+        for a in aux.iter_mut() {
+            a.rev_end = 0;
+        }
+        for p in &self.buf.pairs[..np] {
+            aux[p.j as usize].rev_end += 1;
+        }
+        let mut acc = 0u32;
+        for a in aux.iter_mut() {
+            let count = a.rev_end;
+            a.rev_start = acc;
+            a.rev_end = acc;
+            acc += count;
+        }
+        for (k, p) in self.buf.pairs[..np].iter().enumerate() {
+            let a = &mut aux[p.j as usize];
+            self.buf.reverse[a.rev_end as usize] = k as u32;
+            a.rev_end += 1;
+        }
+
+        for (a, s) in aux.iter_mut().zip(spheres) {
+            a.ref_position = s.position;
+        }
+        for w in &mut self.walls {
+            w.moved = 0.0;
+        }
+        self.built_range = range;
+        self.needs_build = false;
+        self.stats.rebuilds += 1;
+        Ok(())
+    }
+}
+
+/// Keep history vectors in the current tangent plane, preserving their magnitude (the contact
+/// frame rotates; a spring must not grow a normal component nor lose stored energy).
+#[inline(always)]
+fn project_history(h: &mut History, n: DVec3) {
+    for v in [&mut h.tangential, &mut h.rolling] {
+        let before = v.length_squared();
+        if before == 0.0 {
+            continue;
+        }
+        let p = *v - n * v.dot(n);
+        let after = p.length_squared();
+        *v = if after > 0.0 { p * libm::sqrt(before / after) } else { DVec3::ZERO };
+    }
+}
