@@ -4,6 +4,7 @@
 //! The physics lives in `chufa-core` and the plugins; this crate drives it.
 
 pub mod bench;
+pub mod rng;
 pub mod storage;
 
 pub use storage::{Capacity, HeapStorage};
