@@ -34,7 +34,7 @@ fn place_tripod(w: &mut World<'_>) -> usize {
             SphereDef { offset: DVec3::new(a.cos(), a.sin(), 0.0) * 0.003, radius: 0.002, material: 0 }
         })
         .collect();
-    let (c, rot) = Clump::from_sphere_sum(&spheres, 1340.0).unwrap();
+    let (c, rot): (Clump, _) = Clump::from_sphere_sum(&spheres, 1340.0).unwrap();
     let mut d = BodyDesc::at_rest(c.view(), DVec3::new(0.0, 0.0, 0.002 - 2e-7));
     d.orientation = rot;
     w.add_body(d, &c.spheres).unwrap() as usize
