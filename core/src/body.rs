@@ -44,7 +44,11 @@ pub struct ClumpRef<'a> {
 impl<const N: usize> Clump<N> {
     /// The capacity-free view.
     pub fn view(&self) -> ClumpRef<'_> {
-        ClumpRef { spheres: &self.spheres, mass: self.mass, inertia: self.inertia }
+        ClumpRef {
+            spheres: &self.spheres,
+            mass: self.mass,
+            inertia: self.inertia,
+        }
     }
 
     /// A solid sphere of radius `r` and density `rho`.
@@ -52,17 +56,31 @@ impl<const N: usize> Clump<N> {
         let mass = density * 4.0 / 3.0 * core::f64::consts::PI * radius * radius * radius;
         let mut spheres = heapless::Vec::new();
         // N >= 1 for every use; a zero-capacity clump is a programming error caught here.
-        let _ = spheres.push(SphereDef { offset: DVec3::ZERO, radius, material });
-        Clump { spheres, mass, inertia: DVec3::splat(0.4 * mass * radius * radius) }
+        let _ = spheres.push(SphereDef {
+            offset: DVec3::ZERO,
+            radius,
+            material,
+        });
+        Clump {
+            spheres,
+            mass,
+            inertia: DVec3::splat(0.4 * mass * radius * radius),
+        }
     }
 
     /// Build from spheres given in any frame, taking mass and inertia as the *sum* of the solid
     /// spheres (overlaps counted twice: exact only for disjoint spheres; the seed shape builders
     /// integrate the union instead). Recentres on the centre of mass and rotates into the principal
     /// frame; returns the rotation from the principal frame to the frame the spheres were given in.
-    pub fn from_sphere_sum(spheres: &[SphereDef], density: f64) -> Result<(Self, DQuat), crate::Error> {
+    pub fn from_sphere_sum(
+        spheres: &[SphereDef],
+        density: f64,
+    ) -> Result<(Self, DQuat), crate::Error> {
         if spheres.len() > N || spheres.is_empty() {
-            return Err(crate::Error::Capacity { what: "clump spheres", capacity: N });
+            return Err(crate::Error::Capacity {
+                what: "clump spheres",
+                capacity: N,
+            });
         }
         let mut mass = 0.0;
         let mut com = DVec3::ZERO;
@@ -80,9 +98,19 @@ impl<const N: usize> Clump<N> {
         let (inertia, rot) = principal_axes(tensor);
         let mut out = heapless::Vec::new();
         for s in spheres {
-            let _ = out.push(SphereDef { offset: rot.inverse() * (s.offset - com), ..*s });
+            let _ = out.push(SphereDef {
+                offset: rot.inverse() * (s.offset - com),
+                ..*s
+            });
         }
-        Ok((Clump { spheres: out, mass, inertia }, rot))
+        Ok((
+            Clump {
+                spheres: out,
+                mass,
+                inertia,
+            },
+            rot,
+        ))
     }
 }
 
@@ -98,9 +126,11 @@ pub fn sphere_inertia_tensor(m: f64, r: f64, c: DVec3) -> DMat3 {
 /// Principal moments and the rotation whose columns are the principal axes (Jacobi iteration;
 /// a 3×3 symmetric matrix converges in a handful of sweeps). The moments come sorted ascending.
 pub fn principal_axes(t: DMat3) -> (DVec3, DQuat) {
-    let mut a = [[t.x_axis.x, t.y_axis.x, t.z_axis.x], [t.x_axis.y, t.y_axis.y, t.z_axis.y], [
-        t.x_axis.z, t.y_axis.z, t.z_axis.z,
-    ]];
+    let mut a = [
+        [t.x_axis.x, t.y_axis.x, t.z_axis.x],
+        [t.x_axis.y, t.y_axis.y, t.z_axis.y],
+        [t.x_axis.z, t.y_axis.z, t.z_axis.z],
+    ];
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for _sweep in 0..50 {
         let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
@@ -117,17 +147,15 @@ pub fn principal_axes(t: DMat3) -> (DVec3, DQuat) {
             let t = if theta == 0.0 { 1.0 } else { t };
             let c = 1.0 / libm::sqrt(t * t + 1.0);
             let s = t * c;
-            for k in 0..3 {
-                let akp = a[k][p];
-                let akq = a[k][q];
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
+            for row in a.iter_mut() {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
             }
+            let (rp, rq) = (a[p], a[q]);
             for k in 0..3 {
-                let apk = a[p][k];
-                let aqk = a[q][k];
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
+                a[p][k] = c * rp[k] - s * rq[k];
+                a[q][k] = s * rp[k] + c * rq[k];
             }
             for row in v.iter_mut() {
                 let vkp = row[p];
@@ -143,7 +171,10 @@ pub fn principal_axes(t: DMat3) -> (DVec3, DQuat) {
     let (x, y) = (col(idx[0]), col(idx[1]));
     // Right-handed frame: the third axis is the cross product, whatever Jacobi's sign.
     let m = DMat3::from_cols(x, y, x.cross(y));
-    (DVec3::new(a[idx[0]][idx[0]], a[idx[1]][idx[1]], a[idx[2]][idx[2]]), DQuat::from_mat3(&m).normalize())
+    (
+        DVec3::new(a[idx[0]][idx[0]], a[idx[1]][idx[1]], a[idx[2]][idx[2]]),
+        DQuat::from_mat3(&m).normalize(),
+    )
 }
 
 /// How a body moves.
@@ -297,7 +328,7 @@ pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> 
         let mut axis = DVec3::ZERO;
         axis[k] = theta;
         let r = cayley(axis);
-        q = q * r;
+        q *= r;
         lb = r.inverse() * lb;
     };
     sub(0, 0.5 * dt);

@@ -139,7 +139,9 @@ pub struct Capabilities {
 impl Capabilities {
     /// The union of two models' needs.
     pub fn merge(self, other: Capabilities) -> Capabilities {
-        Capabilities { range: self.range.max(other.range) }
+        Capabilities {
+            range: self.range.max(other.range),
+        }
     }
 }
 

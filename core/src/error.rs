@@ -15,7 +15,11 @@ pub struct ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {} is outside the valid range {}", self.field, self.value, self.range)
+        write!(
+            f,
+            "{} = {} is outside the valid range {}",
+            self.field, self.value, self.range
+        )
     }
 }
 
@@ -29,7 +33,11 @@ pub(crate) fn check(
     if ok && value.is_finite() {
         Ok(value)
     } else {
-        Err(ParamError { field, value, range })
+        Err(ParamError {
+            field,
+            value,
+            range,
+        })
     }
 }
 
@@ -68,7 +76,10 @@ impl fmt::Display for Error {
             }
             Error::Param(p) => p.fmt(f),
             Error::UnknownMaterial { index, count } => {
-                write!(f, "material index {index} is not in the table (valid: 0..{count})")
+                write!(
+                    f,
+                    "material index {index} is not in the table (valid: 0..{count})"
+                )
             }
         }
     }
@@ -119,15 +130,26 @@ impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             StepError::NonFinite { body, step } => {
-                write!(f, "body {body} has a non-finite position or velocity at step {step}")
+                write!(
+                    f,
+                    "body {body} has a non-finite position or velocity at step {step}"
+                )
             }
-            StepError::Overlap { sphere, partner, fraction, step } => write!(
+            StepError::Overlap {
+                sphere,
+                partner,
+                fraction,
+                step,
+            } => write!(
                 f,
                 "sphere {sphere} overlaps {partner:?} by {:.1} % of its radius at step {step}",
                 fraction * 100.0
             ),
             StepError::Capacity { what, capacity } => {
-                write!(f, "capacity exceeded during the step: {what} holds at most {capacity}")
+                write!(
+                    f,
+                    "capacity exceeded during the step: {what} holds at most {capacity}"
+                )
             }
         }
     }

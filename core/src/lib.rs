@@ -60,5 +60,5 @@ pub use shape::{CubicClump, ShapeBuilder, SolidSphere};
 pub use wall::{Wall, WallShape};
 pub use world::{
     BYTES_PER_BODY, BYTES_PER_PAIR, BYTES_PER_SPHERE, BYTES_PER_WALL_PAIR, Buffers, MAX_WALLS,
-    Pair, Sphere, SphereAux, StaticStorage, StepStats, World, WorldConfig, WallPair,
+    Pair, Sphere, SphereAux, StaticStorage, StepStats, WallPair, World, WorldConfig,
 };

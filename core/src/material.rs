@@ -23,7 +23,12 @@ pub struct Material {
 impl Material {
     /// A checked material from E, ν and density.
     pub fn new(youngs_modulus: f64, poisson_ratio: f64, density: f64) -> Result<Self, ParamError> {
-        check("youngs_modulus", youngs_modulus, youngs_modulus > 0.0, "(0, inf) Pa")?;
+        check(
+            "youngs_modulus",
+            youngs_modulus,
+            youngs_modulus > 0.0,
+            "(0, inf) Pa",
+        )?;
         check(
             "poisson_ratio",
             poisson_ratio,
@@ -31,7 +36,11 @@ impl Material {
             "(-1, 0.5)",
         )?;
         check("density", density, density > 0.0, "(0, inf) kg/m^3")?;
-        Ok(Material { youngs_modulus, poisson_ratio, density })
+        Ok(Material {
+            youngs_modulus,
+            poisson_ratio,
+            density,
+        })
     }
 
     /// A checked material from the shear modulus G (as the paper and EDEM state it): E = 2G(1+ν).
@@ -40,8 +49,17 @@ impl Material {
         poisson_ratio: f64,
         density: f64,
     ) -> Result<Self, ParamError> {
-        check("shear_modulus", shear_modulus, shear_modulus > 0.0, "(0, inf) Pa")?;
-        Self::new(2.0 * shear_modulus * (1.0 + poisson_ratio), poisson_ratio, density)
+        check(
+            "shear_modulus",
+            shear_modulus,
+            shear_modulus > 0.0,
+            "(0, inf) Pa",
+        )?;
+        Self::new(
+            2.0 * shear_modulus * (1.0 + poisson_ratio),
+            poisson_ratio,
+            density,
+        )
     }
 
     /// Shear modulus G = E / (2(1+ν)) (paper eq. 5).
@@ -69,10 +87,29 @@ impl Interaction {
         static_friction: f64,
         rolling_friction: f64,
     ) -> Result<Self, ParamError> {
-        check("restitution", restitution, restitution > 0.0 && restitution <= 1.0, "(0, 1]")?;
-        check("static_friction", static_friction, static_friction >= 0.0, "[0, inf)")?;
-        check("rolling_friction", rolling_friction, rolling_friction >= 0.0, "[0, inf)")?;
-        Ok(Interaction { restitution, static_friction, rolling_friction })
+        check(
+            "restitution",
+            restitution,
+            restitution > 0.0 && restitution <= 1.0,
+            "(0, 1]",
+        )?;
+        check(
+            "static_friction",
+            static_friction,
+            static_friction >= 0.0,
+            "[0, inf)",
+        )?;
+        check(
+            "rolling_friction",
+            rolling_friction,
+            rolling_friction >= 0.0,
+            "[0, inf)",
+        )?;
+        Ok(Interaction {
+            restitution,
+            static_friction,
+            rolling_friction,
+        })
     }
 }
 
@@ -156,9 +193,10 @@ impl MaterialTable {
     /// Add a material; returns its index. Its self-interaction must be set with [`Self::set_pair`].
     pub fn add(&mut self, m: Material) -> Result<u8, crate::Error> {
         let i = self.materials.len();
-        self.materials
-            .push(m)
-            .map_err(|_| crate::Error::Capacity { what: "materials", capacity: MAX_MATERIALS })?;
+        self.materials.push(m).map_err(|_| crate::Error::Capacity {
+            what: "materials",
+            capacity: MAX_MATERIALS,
+        })?;
         Ok(i as u8)
     }
 
@@ -167,7 +205,10 @@ impl MaterialTable {
         let n = self.materials.len();
         for idx in [a, b] {
             if idx as usize >= n {
-                return Err(crate::Error::UnknownMaterial { index: idx as usize, count: n });
+                return Err(crate::Error::UnknownMaterial {
+                    index: idx as usize,
+                    count: n,
+                });
             }
         }
         let (a, b) = (a as usize, b as usize);
@@ -185,7 +226,10 @@ impl MaterialTable {
         let slot = self
             .materials
             .get_mut(i as usize)
-            .ok_or(crate::Error::UnknownMaterial { index: i as usize, count: n })?;
+            .ok_or(crate::Error::UnknownMaterial {
+                index: i as usize,
+                count: n,
+            })?;
         *slot = m;
         for j in 0..n {
             if let Some(inter) = self.interactions[i as usize][j] {
@@ -246,8 +290,8 @@ mod tests {
         let p = PairParams::new(&m, &m, &Interaction::new(0.45, 0.55, 0.05).unwrap());
         assert!((p.e_star - 462e6 / (2.0 * 0.84)).abs() < 1e-3);
         assert!((p.g_star - 165e6 / (2.0 * 1.6)).abs() < 1e-3);
-        // β for e = 0.45: ln 0.45 / sqrt(ln² 0.45 + π²) = −0.24620
-        assert!((p.beta + 0.246_201).abs() < 1e-5, "{}", p.beta);
+        // β for e = 0.45: ln 0.45 = −0.798508, sqrt(0.637614 + 9.869604) = 3.241484 → −0.246340
+        assert!((p.beta + 0.246_340).abs() < 1e-6, "{}", p.beta);
         assert!(Interaction::new(0.0, 0.5, 0.0).is_err());
         assert!(Material::new(1e6, 0.5, 1000.0).is_err());
     }

@@ -3,7 +3,8 @@
 
 use crate::contact::{ContactModel, Hooks};
 use crate::error::{Error, StepError};
-use crate::world::World;
+use crate::material::MaterialTable;
+use crate::world::{World, WorldConfig};
 
 /// One measured output of a rig.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,7 +33,14 @@ pub trait Rig {
     fn name(&self) -> &'static str;
     /// The outputs it measures.
     fn outputs(&self) -> &'static [OutputSpec];
-    /// Populate an empty world: materials are already set, add bodies and walls.
+    /// The materials and pair table the rig's world uses.
+    fn materials(&self) -> Result<MaterialTable, Error>;
+    /// World settings (time step, domain, skin).
+    fn config(&self) -> WorldConfig;
+    /// Bodies and spheres the world must hold.
+    fn capacity(&self) -> (usize, usize);
+    /// Populate an empty world made from [`Rig::materials`] and [`Rig::config`]: add bodies and
+    /// walls.
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error>;
     /// Called after every step: drive walls, advance phases, record measurements.
     fn control(&mut self, world: &mut World<'_>) -> Control;

@@ -26,8 +26,12 @@ pub fn check_sphere_count<B: ShapeBuilder + ?Sized>(b: &B, n: usize) -> Result<(
     if b.sphere_counts().contains(&n) {
         Ok(())
     } else {
-        Err(ParamError { field: "spheres", value: n as f64, range: "a count the shape builder supports" }
-            .into())
+        Err(ParamError {
+            field: "spheres",
+            value: n as f64,
+            range: "a count the shape builder supports",
+        }
+        .into())
     }
 }
 

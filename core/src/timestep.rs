@@ -40,9 +40,10 @@ mod tests {
 
     #[test]
     fn rayleigh_step_of_the_benchmark_seed() {
-        // d = 8 mm, G = 165 MPa, ν = 0.4, ρ = 1340: π·0.004·sqrt(1340/1.65e8)/0.94184 = 3.8012e-5 s.
+        // d = 8 mm, G = 165 MPa, ν = 0.4, ρ = 1340: π·0.004 = 0.01256637,
+        // sqrt(1340/1.65e8) = 2.849794e-3, 0.1631·0.4 + 0.8766 = 0.94184 → 3.80227e-5 s.
         let m = Material::from_shear_modulus(165e6, 0.4, 1340.0).unwrap();
         let t = rayleigh_time_step(0.004, &m);
-        assert!((t - 3.8012e-5).abs() < 1e-8, "{t}");
+        assert!((t - 3.80227e-5).abs() < 1e-10, "{t}");
     }
 }

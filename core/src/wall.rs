@@ -57,7 +57,12 @@ impl WallShape {
                 let distance = (p - point).dot(normal);
                 (distance > -reach).then_some(WallProximity { normal, distance })
             }
-            WallShape::Rectangle { center, normal, u, half_extents } => {
+            WallShape::Rectangle {
+                center,
+                normal,
+                u,
+                half_extents,
+            } => {
                 let v = normal.cross(u);
                 let d = p - center;
                 let a = d.dot(u).clamp(-half_extents[0], half_extents[0]);
@@ -73,9 +78,17 @@ impl WallShape {
                 } else {
                     -normal
                 };
-                Some(WallProximity { normal: n, distance: dist })
+                Some(WallProximity {
+                    normal: n,
+                    distance: dist,
+                })
             }
-            WallShape::Cylinder { center, axis, radius, half_length } => {
+            WallShape::Cylinder {
+                center,
+                axis,
+                radius,
+                half_length,
+            } => {
                 let d = p - center;
                 let h = d.dot(axis);
                 if h.abs() > half_length {
@@ -86,7 +99,10 @@ impl WallShape {
                 if rho < 1e-300 {
                     return None;
                 }
-                Some(WallProximity { normal: -radial / rho, distance: radius - rho })
+                Some(WallProximity {
+                    normal: -radial / rho,
+                    distance: radius - rho,
+                })
             }
         }
     }
@@ -95,16 +111,27 @@ impl WallShape {
     pub fn moved(&self, shift: DVec3, rot: glam::DQuat, pivot: DVec3) -> WallShape {
         let tp = |x: DVec3| pivot + shift + rot * (x - pivot);
         match *self {
-            WallShape::Plane { point, normal } => {
-                WallShape::Plane { point: tp(point), normal: (rot * normal).normalize() }
-            }
-            WallShape::Rectangle { center, normal, u, half_extents } => WallShape::Rectangle {
+            WallShape::Plane { point, normal } => WallShape::Plane {
+                point: tp(point),
+                normal: (rot * normal).normalize(),
+            },
+            WallShape::Rectangle {
+                center,
+                normal,
+                u,
+                half_extents,
+            } => WallShape::Rectangle {
                 center: tp(center),
                 normal: (rot * normal).normalize(),
                 u: (rot * u).normalize(),
                 half_extents,
             },
-            WallShape::Cylinder { center, axis, radius, half_length } => WallShape::Cylinder {
+            WallShape::Cylinder {
+                center,
+                axis,
+                radius,
+                half_length,
+            } => WallShape::Cylinder {
                 center: tp(center),
                 axis: (rot * axis).normalize(),
                 radius,
@@ -118,12 +145,17 @@ impl WallShape {
     fn reach_from(&self, pivot: DVec3) -> f64 {
         match *self {
             WallShape::Plane { .. } => f64::INFINITY,
-            WallShape::Rectangle { center, half_extents, .. } => {
-                (center - pivot).length() + libm::hypot(half_extents[0], half_extents[1])
-            }
-            WallShape::Cylinder { center, radius, half_length, .. } => {
-                (center - pivot).length() + libm::hypot(radius, half_length)
-            }
+            WallShape::Rectangle {
+                center,
+                half_extents,
+                ..
+            } => (center - pivot).length() + libm::hypot(half_extents[0], half_extents[1]),
+            WallShape::Cylinder {
+                center,
+                radius,
+                half_length,
+                ..
+            } => (center - pivot).length() + libm::hypot(radius, half_length),
         }
     }
 }
@@ -174,7 +206,13 @@ impl Wall {
 
     /// An infinite plane through `point` with unit `normal` towards the particles.
     pub fn plane(point: DVec3, normal: DVec3, material: u8) -> Self {
-        Wall::new(WallShape::Plane { point, normal: normal.normalize() }, material)
+        Wall::new(
+            WallShape::Plane {
+                point,
+                normal: normal.normalize(),
+            },
+            material,
+        )
     }
 
     /// Velocity of the wall surface at world point `x`.

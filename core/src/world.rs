@@ -65,7 +65,11 @@ impl WorldConfig {
             check("domain extent", ext, ext > 0.0, "(0, inf) m")?;
         }
         if !self.gravity.is_finite() {
-            return Err(ParamError { field: "gravity", value: f64::NAN, range: "finite" });
+            return Err(ParamError {
+                field: "gravity",
+                value: f64::NAN,
+                range: "finite",
+            });
         }
         Ok(())
     }
@@ -89,8 +93,13 @@ pub struct Sphere {
 
 impl Sphere {
     /// A zeroed sphere, for const storage initialisation.
-    pub const ZERO: Sphere =
-        Sphere { position: DVec3::ZERO, radius: 0.0, body: 0, material: 0, offset: DVec3::ZERO };
+    pub const ZERO: Sphere = Sphere {
+        position: DVec3::ZERO,
+        radius: 0.0,
+        body: 0,
+        material: 0,
+        offset: DVec3::ZERO,
+    };
 }
 
 /// A listed sphere–sphere pair (`i < j`) with its history and last force.
@@ -119,7 +128,11 @@ impl Pair {
         i: 0,
         j: 0,
         active: false,
-        history: History { tangential: DVec3::ZERO, rolling: DVec3::ZERO, extra: [0.0; 2] },
+        history: History {
+            tangential: DVec3::ZERO,
+            rolling: DVec3::ZERO,
+            extra: [0.0; 2],
+        },
         force: DVec3::ZERO,
         torque_i: DVec3::ZERO,
         torque_j: DVec3::ZERO,
@@ -302,7 +315,11 @@ impl Grid {
                 (x as u32).min(n - 1)
             }
         };
-        [c(r.x, self.dims[0]), c(r.y, self.dims[1]), c(r.z, self.dims[2])]
+        [
+            c(r.x, self.dims[0]),
+            c(r.y, self.dims[1]),
+            c(r.z, self.dims[2]),
+        ]
     }
     #[inline(always)]
     fn index(&self, c: [u32; 3]) -> u32 {
@@ -354,12 +371,18 @@ impl<'a> World<'a> {
     ) -> Result<Self, Error> {
         config.validate()?;
         if buffers.aux.len() < buffers.spheres.len() {
-            return Err(Error::Capacity { what: "sphere aux", capacity: buffers.aux.len() });
+            return Err(Error::Capacity {
+                what: "sphere aux",
+                capacity: buffers.aux.len(),
+            });
         }
         if buffers.reverse.len() < buffers.pairs.len()
             || buffers.pairs_back.len() < buffers.pairs.len()
         {
-            return Err(Error::Capacity { what: "pair buffers", capacity: buffers.reverse.len() });
+            return Err(Error::Capacity {
+                what: "pair buffers",
+                capacity: buffers.reverse.len(),
+            });
         }
         if buffers.wall_pairs_back.len() < buffers.wall_pairs.len() {
             return Err(Error::Capacity {
@@ -368,10 +391,16 @@ impl<'a> World<'a> {
             });
         }
         if buffers.cells.len() < 2 {
-            return Err(Error::Capacity { what: "grid cells", capacity: buffers.cells.len() });
+            return Err(Error::Capacity {
+                what: "grid cells",
+                capacity: buffers.cells.len(),
+            });
         }
         if let Some((a, _)) = materials.missing_pair() {
-            return Err(Error::UnknownMaterial { index: a as usize, count: materials.len() });
+            return Err(Error::UnknownMaterial {
+                index: a as usize,
+                count: materials.len(),
+            });
         }
         Ok(World {
             buf: buffers,
@@ -395,20 +424,39 @@ impl<'a> World<'a> {
     /// Add a rigid body made of `spheres` (body frame, centred on the centre of mass).
     pub fn add_body(&mut self, desc: BodyDesc, spheres: &[SphereDef]) -> Result<u32, Error> {
         if self.n_bodies >= self.buf.bodies.len() {
-            return Err(Error::Capacity { what: "bodies", capacity: self.buf.bodies.len() });
+            return Err(Error::Capacity {
+                what: "bodies",
+                capacity: self.buf.bodies.len(),
+            });
         }
         if self.n_spheres + spheres.len() > self.buf.spheres.len() {
-            return Err(Error::Capacity { what: "spheres", capacity: self.buf.spheres.len() });
+            return Err(Error::Capacity {
+                what: "spheres",
+                capacity: self.buf.spheres.len(),
+            });
         }
         check("mass", desc.mass, desc.mass > 0.0, "(0, inf) kg")?;
         for k in 0..3 {
-            check("inertia", desc.inertia[k], desc.inertia[k] > 0.0, "(0, inf) kg m^2")?;
+            check(
+                "inertia",
+                desc.inertia[k],
+                desc.inertia[k] > 0.0,
+                "(0, inf) kg m^2",
+            )?;
         }
         if !(desc.position.is_finite() && desc.velocity.is_finite()) {
-            return Err(ParamError { field: "position", value: f64::NAN, range: "finite" }.into());
+            return Err(ParamError {
+                field: "position",
+                value: f64::NAN,
+                range: "finite",
+            }
+            .into());
         }
         if spheres.is_empty() {
-            return Err(Error::Capacity { what: "spheres per body (none given)", capacity: 0 });
+            return Err(Error::Capacity {
+                what: "spheres per body (none given)",
+                capacity: 0,
+            });
         }
         for s in spheres {
             check("radius", s.radius, s.radius > 0.0, "(0, inf) m")?;
@@ -428,7 +476,11 @@ impl<'a> World<'a> {
             angular_momentum: DVec3::ZERO,
             angular_velocity: desc.angular_velocity,
             mass: desc.mass,
-            inv_mass: if desc.kind == BodyKind::Dynamic { 1.0 / desc.mass } else { 0.0 },
+            inv_mass: if desc.kind == BodyKind::Dynamic {
+                1.0 / desc.mass
+            } else {
+                0.0
+            },
             inertia: desc.inertia,
             min_inertia: desc.inertia.min_element(),
             force: DVec3::ZERO,
@@ -465,7 +517,10 @@ impl<'a> World<'a> {
             });
         }
         let id = self.walls.len() as u16;
-        self.walls.push(wall).map_err(|_| Error::Capacity { what: "walls", capacity: MAX_WALLS })?;
+        self.walls.push(wall).map_err(|_| Error::Capacity {
+            what: "walls",
+            capacity: MAX_WALLS,
+        })?;
         self.needs_build = true;
         Ok(id)
     }
@@ -514,7 +569,10 @@ impl<'a> World<'a> {
     /// Replace the material table (calibration); every used pair must be set.
     pub fn set_materials(&mut self, materials: MaterialTable) -> Result<(), Error> {
         if let Some((a, _)) = materials.missing_pair() {
-            return Err(Error::UnknownMaterial { index: a as usize, count: materials.len() });
+            return Err(Error::UnknownMaterial {
+                index: a as usize,
+                count: materials.len(),
+            });
         }
         self.materials = materials;
         Ok(())
@@ -577,12 +635,18 @@ impl<'a> World<'a> {
 
     /// Histories of all active contacts, for checkpoints: `(i, j, history)` of sphere pairs.
     pub fn contact_histories(&self) -> impl Iterator<Item = (u32, u32, History)> + '_ {
-        self.pairs().iter().filter(|p| p.active).map(|p| (p.i, p.j, p.history))
+        self.pairs()
+            .iter()
+            .filter(|p| p.active)
+            .map(|p| (p.i, p.j, p.history))
     }
 
     /// Histories of all active wall contacts: `(sphere, wall, history)`.
     pub fn wall_contact_histories(&self) -> impl Iterator<Item = (u32, u16, History)> + '_ {
-        self.wall_pairs().iter().filter(|p| p.active).map(|p| (p.sphere, p.wall, p.history))
+        self.wall_pairs()
+            .iter()
+            .filter(|p| p.active)
+            .map(|p| (p.sphere, p.wall, p.history))
     }
 
     /// Restore contact histories (after re-adding bodies and walls from a checkpoint). Pairs are
@@ -645,7 +709,8 @@ impl<'a> World<'a> {
                     if b.is_isotropic() {
                         b.angular_velocity = b.angular_momentum / b.inertia.x;
                         if b.sphere_count > 1 {
-                            b.orientation = (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                            b.orientation =
+                                (cayley(b.angular_velocity * dt) * b.orientation).normalize();
                         }
                     } else {
                         b.orientation =
@@ -656,7 +721,8 @@ impl<'a> World<'a> {
                 BodyKind::Kinematic => {
                     b.position += b.velocity * dt;
                     if b.angular_velocity != DVec3::ZERO {
-                        b.orientation = (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                        b.orientation =
+                            (cayley(b.angular_velocity * dt) * b.orientation).normalize();
                     }
                 }
             }
@@ -715,13 +781,20 @@ impl<'a> World<'a> {
                 b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angular_momentum += b.torque * (0.5 * dt);
                 b.angular_velocity = b.omega_from_momentum();
-                if bad.is_none() && !(b.position.is_finite() && b.velocity.is_finite() && b.angular_momentum.is_finite()) {
+                if bad.is_none()
+                    && !(b.position.is_finite()
+                        && b.velocity.is_finite()
+                        && b.angular_momentum.is_finite())
+                {
                     bad = Some(k as u32);
                 }
             }
         }
         if let Some(body) = bad {
-            return Err(StepError::NonFinite { body, step: self.steps });
+            return Err(StepError::NonFinite {
+                body,
+                step: self.steps,
+            });
         }
         match overlap_error {
             Some(e) => Err(e),
@@ -747,7 +820,11 @@ impl<'a> World<'a> {
             let d2 = d.length_squared();
             if d2 >= reach * reach {
                 if p.active {
-                    *p = Pair { i: p.i, j: p.j, ..Pair::ZERO };
+                    *p = Pair {
+                        i: p.i,
+                        j: p.j,
+                        ..Pair::ZERO
+                    };
                 }
                 continue;
             }
@@ -786,10 +863,26 @@ impl<'a> World<'a> {
                 rel_velocity: rel,
                 omega_i: bi.angular_velocity,
                 omega_j: bj.angular_velocity,
-                mass_i: if bi.inv_mass > 0.0 { bi.mass } else { f64::INFINITY },
-                mass_j: if bj.inv_mass > 0.0 { bj.mass } else { f64::INFINITY },
-                inertia_i: if bi.inv_mass > 0.0 { bi.min_inertia } else { f64::INFINITY },
-                inertia_j: if bj.inv_mass > 0.0 { bj.min_inertia } else { f64::INFINITY },
+                mass_i: if bi.inv_mass > 0.0 {
+                    bi.mass
+                } else {
+                    f64::INFINITY
+                },
+                mass_j: if bj.inv_mass > 0.0 {
+                    bj.mass
+                } else {
+                    f64::INFINITY
+                },
+                inertia_i: if bi.inv_mass > 0.0 {
+                    bi.min_inertia
+                } else {
+                    f64::INFINITY
+                },
+                inertia_j: if bj.inv_mass > 0.0 {
+                    bj.min_inertia
+                } else {
+                    f64::INFINITY
+                },
                 dt,
                 material_i: si.material,
                 material_j: sj.material,
@@ -797,7 +890,12 @@ impl<'a> World<'a> {
             };
             project_history(&mut p.history, n);
             let mut out = ContactForce::default();
-            model.force(&geom, mats.pair(si.material, sj.material), &mut p.history, &mut out);
+            model.force(
+                &geom,
+                mats.pair(si.material, sj.material),
+                &mut p.history,
+                &mut out,
+            );
             let f = n * out.normal + out.tangential;
             p.force = f;
             p.torque_i = lever_i.cross(f) + out.torque_i;
@@ -816,7 +914,11 @@ impl<'a> World<'a> {
                 Some(x) if w.enabled && x.distance < reach => x,
                 _ => {
                     if p.active {
-                        *p = WallPair { sphere: p.sphere, wall: p.wall, ..WallPair::ZERO };
+                        *p = WallPair {
+                            sphere: p.sphere,
+                            wall: p.wall,
+                            ..WallPair::ZERO
+                        };
                     }
                     continue;
                 }
@@ -845,16 +947,28 @@ impl<'a> World<'a> {
                 radius_i: s.radius,
                 radius_j: f64::INFINITY,
                 eff_radius: s.radius,
-                eff_mass: if b.inv_mass > 0.0 { b.mass } else { f64::INFINITY },
+                eff_mass: if b.inv_mass > 0.0 {
+                    b.mass
+                } else {
+                    f64::INFINITY
+                },
                 point,
                 lever_i,
                 lever_j: DVec3::ZERO,
                 rel_velocity: rel,
                 omega_i: b.angular_velocity,
                 omega_j: w.angular_velocity,
-                mass_i: if b.inv_mass > 0.0 { b.mass } else { f64::INFINITY },
+                mass_i: if b.inv_mass > 0.0 {
+                    b.mass
+                } else {
+                    f64::INFINITY
+                },
                 mass_j: f64::INFINITY,
-                inertia_i: if b.inv_mass > 0.0 { b.min_inertia } else { f64::INFINITY },
+                inertia_i: if b.inv_mass > 0.0 {
+                    b.min_inertia
+                } else {
+                    f64::INFINITY
+                },
                 inertia_j: f64::INFINITY,
                 dt,
                 material_i: s.material,
@@ -863,7 +977,12 @@ impl<'a> World<'a> {
             };
             project_history(&mut p.history, n);
             let mut out = ContactForce::default();
-            model.force(&geom, mats.pair(s.material, w.material), &mut p.history, &mut out);
+            model.force(
+                &geom,
+                mats.pair(s.material, w.material),
+                &mut p.history,
+                &mut out,
+            );
             let f = n * out.normal + out.tangential;
             p.force = f;
             p.torque_i = lever_i.cross(f) + out.torque_i;
@@ -939,7 +1058,11 @@ impl<'a> World<'a> {
         };
         // Points beyond the last cell (or outside the domain) clamp into the edge cells; two points
         // within `cell` of each other still land in the same or adjacent cells.
-        self.grid = Grid { origin: lo, inv_cell: 1.0 / cell, dims };
+        self.grid = Grid {
+            origin: lo,
+            inv_cell: 1.0 / cell,
+            dims,
+        };
         let grid = self.grid;
         let nc = (grid.dims[0] * grid.dims[1] * grid.dims[2]) as usize;
 
@@ -1008,9 +1131,16 @@ impl<'a> World<'a> {
                         let cut = si.radius + st.radius + range + skin;
                         if (si.position - st.position).length_squared() < cut * cut {
                             if np >= new.len() {
-                                return Err(StepError::Capacity { what: "pairs", capacity: new.len() });
+                                return Err(StepError::Capacity {
+                                    what: "pairs",
+                                    capacity: new.len(),
+                                });
                             }
-                            new[np] = Pair { i: s as u32, j: t as u32, ..Pair::ZERO };
+                            new[np] = Pair {
+                                i: s as u32,
+                                j: t as u32,
+                                ..Pair::ZERO
+                            };
                             np += 1;
                         }
                     }
@@ -1060,7 +1190,11 @@ impl<'a> World<'a> {
                             .iter()
                             .find(|q| q.wall as usize == w)
                             .copied()
-                            .unwrap_or(WallPair { sphere: s as u32, wall: w as u16, ..WallPair::ZERO });
+                            .unwrap_or(WallPair {
+                                sphere: s as u32,
+                                wall: w as u16,
+                                ..WallPair::ZERO
+                            });
                         nw += 1;
                     }
                 }
@@ -1114,6 +1248,10 @@ fn project_history(h: &mut History, n: DVec3) {
         }
         let p = *v - n * v.dot(n);
         let after = p.length_squared();
-        *v = if after > 0.0 { p * libm::sqrt(before / after) } else { DVec3::ZERO };
+        *v = if after > 0.0 {
+            p * libm::sqrt(before / after)
+        } else {
+            DVec3::ZERO
+        };
     }
 }

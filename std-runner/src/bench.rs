@@ -1,1 +1,195 @@
-//! Reference benchmark.
+//! The reference benchmark: the settled box shared with LAMMPS (`shared/peer/lammps/`).
+//! Settle, then time a stage of steps; report particle-steps per second.
+
+use crate::storage::{Capacity, HeapStorage};
+use chufa_contact::PaperModel;
+use chufa_core::{Rig, StepError, World, run_rig};
+use chufa_rigs::settled_box::contacts_per_particle;
+use chufa_rigs::{Particle, SettledBox};
+use serde::Serialize;
+use std::time::Instant;
+
+/// What to run.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchOptions {
+    /// Spheres or 9-sphere clumps.
+    pub particle: Particle,
+    /// Particles (10,000 in the reference).
+    pub count: usize,
+    /// Settling steps (60,000 in the reference).
+    pub settle_steps: u64,
+    /// Timed steps (2,000 in the reference).
+    pub timed_steps: u64,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            particle: Particle::Sphere,
+            count: 10_000,
+            settle_steps: 60_000,
+            timed_steps: 2_000,
+        }
+    }
+}
+
+/// The benchmark's result (the JSON of `chufa bench --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// `"sphere"` or `"clump9"`.
+    pub particle: &'static str,
+    /// Particles.
+    pub particles: usize,
+    /// Spheres.
+    pub spheres: usize,
+    /// Threads used.
+    pub threads: usize,
+    /// Settling steps.
+    pub settle_steps: u64,
+    /// Timed steps.
+    pub timed_steps: u64,
+    /// Wall time of settling, s.
+    pub settle_wall_time_s: f64,
+    /// Wall time of the timed stage, s.
+    pub timed_wall_time_s: f64,
+    /// Particle-steps per second in the timed stage.
+    pub particle_steps_per_s: f64,
+    /// Sphere-steps per second in the timed stage.
+    pub sphere_steps_per_s: f64,
+    /// Particle–particle contacts per particle at the end (both partners counted).
+    pub contacts_per_particle: f64,
+    /// Sphere–wall contacts at the end.
+    pub wall_contacts: usize,
+    /// Kinetic energy at the end, J.
+    pub kinetic_energy_j: f64,
+    /// Pair-list builds during the timed stage.
+    pub timed_rebuilds: u64,
+    /// Bytes of world storage allocated.
+    pub memory_bytes: usize,
+    /// Bytes per sphere (sphere plus bookkeeping).
+    pub bytes_per_sphere: usize,
+    /// Bytes per listed pair (two buffers and the reverse index).
+    pub bytes_per_pair: usize,
+    /// Bytes per body.
+    pub bytes_per_body: usize,
+}
+
+/// Steps the clump packing settles into contact after replacing the settled spheres (20 ms).
+pub const CLUMP_SETTLE_STEPS: u64 = 4_000;
+
+fn new_world<'a>(storage: &'a mut HeapStorage, rig: &SettledBox) -> Result<World<'a>, BenchError> {
+    let mats = rig.materials().map_err(BenchError::Setup)?;
+    World::new(storage.buffers(), rig.config(), mats).map_err(BenchError::Setup)
+}
+
+fn settle(
+    rig: &mut SettledBox,
+    world: &mut World<'_>,
+    steps: u64,
+    progress: &mut impl FnMut(u64),
+) -> Result<(), BenchError> {
+    let model = PaperModel::default();
+    let mut done = 0;
+    if steps > 0 {
+        run_rig(rig, world, &model, &mut (), steps, |_, _| {
+            done += 1;
+            if done % 1000 == 0 {
+                progress(done);
+            }
+            true
+        })
+        .map_err(BenchError::Step)?;
+    }
+    Ok(())
+}
+
+/// Settle the reference packing and hand the settled world to `f`, with the bytes of storage it
+/// uses. For clumps, the settled spheres are replaced by [`Particle::Clump9`] clumps at the same
+/// positions (at rest), which then settle into contact for [`CLUMP_SETTLE_STEPS`]: "the same
+/// packing made of 9-sphere clumps".
+pub fn with_settled<T>(
+    opts: &BenchOptions,
+    mut progress: impl FnMut(u64),
+    f: impl FnOnce(&mut World<'_>, usize) -> T,
+) -> Result<T, BenchError> {
+    let mut rig = SettledBox::new(opts.count, Particle::Sphere, opts.settle_steps);
+    let (b, s) = rig.capacity();
+    let cap = Capacity::for_particles(b, s);
+    let mut storage = HeapStorage::new(cap);
+    let mut world = new_world(&mut storage, &rig)?;
+    rig.setup(&mut world).map_err(BenchError::Setup)?;
+    settle(&mut rig, &mut world, opts.settle_steps, &mut progress)?;
+    if opts.particle == Particle::Sphere {
+        return Ok(f(&mut world, cap.bytes()));
+    }
+    let mut crig = SettledBox::new(opts.count, Particle::Clump9, CLUMP_SETTLE_STEPS);
+    let (cb, cs) = crig.capacity();
+    let ccap = Capacity::for_particles(cb, cs);
+    let mut cstorage = HeapStorage::new(ccap);
+    let mut cworld = new_world(&mut cstorage, &crig)?;
+    let positions: Vec<_> = world.bodies().iter().map(|b| b.position).collect();
+    crig.setup_at(&mut cworld, &positions)
+        .map_err(BenchError::Setup)?;
+    settle(&mut crig, &mut cworld, CLUMP_SETTLE_STEPS, &mut progress)?;
+    Ok(f(&mut cworld, ccap.bytes()))
+}
+
+/// Run the benchmark; `progress` is told the settling steps done.
+pub fn run(opts: &BenchOptions, progress: impl FnMut(u64)) -> Result<BenchReport, BenchError> {
+    let t0 = Instant::now();
+    let mut t_settle = 0.0;
+    let result = with_settled(opts, progress, |world, bytes| {
+        t_settle = t0.elapsed().as_secs_f64();
+        let model = PaperModel::default();
+        let r0 = world.stats().rebuilds;
+        let t1 = Instant::now();
+        for _ in 0..opts.timed_steps {
+            world.step(&model, &mut ())?;
+        }
+        let timed = t1.elapsed().as_secs_f64();
+        let n = world.bodies().len();
+        let ns = world.spheres().len();
+        Ok::<_, StepError>(BenchReport {
+            particle: match opts.particle {
+                Particle::Sphere => "sphere",
+                Particle::Clump9 => "clump9",
+            },
+            particles: n,
+            spheres: ns,
+            threads: 1,
+            settle_steps: opts.settle_steps,
+            timed_steps: opts.timed_steps,
+            settle_wall_time_s: t_settle,
+            timed_wall_time_s: timed,
+            particle_steps_per_s: n as f64 * opts.timed_steps as f64 / timed,
+            sphere_steps_per_s: ns as f64 * opts.timed_steps as f64 / timed,
+            contacts_per_particle: contacts_per_particle(world),
+            wall_contacts: world.stats().wall_contacts,
+            kinetic_energy_j: world.kinetic_energy(),
+            timed_rebuilds: world.stats().rebuilds - r0,
+            memory_bytes: bytes,
+            bytes_per_sphere: chufa_core::BYTES_PER_SPHERE,
+            bytes_per_pair: chufa_core::BYTES_PER_PAIR,
+            bytes_per_body: chufa_core::BYTES_PER_BODY,
+        })
+    })?;
+    result.map_err(BenchError::Step)
+}
+
+/// Why the benchmark failed.
+#[derive(Debug)]
+pub enum BenchError {
+    /// Set-up failed.
+    Setup(chufa_core::Error),
+    /// A step failed.
+    Step(StepError),
+}
+
+impl std::fmt::Display for BenchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BenchError::Setup(e) => write!(f, "set-up failed: {e}"),
+            BenchError::Step(e) => write!(f, "simulation failed: {e}"),
+        }
+    }
+}

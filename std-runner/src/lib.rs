@@ -1,10 +1,11 @@
 //! # chufa (std runner)
 //!
-//! The workstation side of chufa: heap storage, the reference benchmark, and the `chufa` command.
-//! The physics lives in `chufa-core` and the plugins; this crate drives it.
+//! The workstation side of chufa: heap storage, the generic rig driver, the reference benchmark
+//! and the `chufa` command. The physics lives in `chufa-core` and the plugins; this crate drives it.
 
 pub mod bench;
-pub mod rng;
+pub mod execute;
 pub mod storage;
 
+pub use execute::{Outcome, RunError, execute};
 pub use storage::{Capacity, HeapStorage};

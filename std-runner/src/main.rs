@@ -1,1 +1,346 @@
-fn main() {}
+//! The `chufa` command: run rigs, list them, benchmark the engine.
+//!
+//! Exit codes: 0 done, 2 bad input, 3 simulation failure.
+
+use chufa::bench::{self, BenchOptions};
+use chufa::{Outcome, execute};
+use chufa_contact::PaperModel;
+use chufa_contact::materials::{self, Variety};
+use chufa_core::Clump;
+use chufa_rigs::{FreeFall, Particle};
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::{Value, json};
+use std::io::IsTerminal;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "chufa",
+    version,
+    about = "DEM toolkit for agricultural seeds (tiger nut, Cyperus esculentus)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a rig (default: free-fall of Jinong 1 on steel).
+    Run(RunArgs),
+    /// List the rigs with their parameters and outputs.
+    Rigs,
+    /// The settled-box reference benchmark (the LAMMPS peer problem): settle, then time.
+    Bench(BenchArgs),
+}
+
+#[derive(Parser, Default)]
+struct RunArgs {
+    /// Rig name (see `chufa rigs`).
+    rig: Option<String>,
+    /// Seed variety.
+    #[arg(long, value_enum, default_value_t = VarietyArg::Jinong1)]
+    variety: VarietyArg,
+    /// Set a rig parameter, KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Parser)]
+struct BenchArgs {
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Threads (this release steps on one thread; more are refused rather than faked).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Use 9-sphere clumps instead of spheres.
+    #[arg(long)]
+    clumps: bool,
+    /// Particles.
+    #[arg(long, default_value_t = 10_000)]
+    count: usize,
+    /// Settling steps.
+    #[arg(long, default_value_t = 60_000)]
+    settle_steps: u64,
+    /// Timed steps.
+    #[arg(long, default_value_t = 2_000)]
+    steps: u64,
+}
+
+#[derive(Clone, Copy, ValueEnum, Default)]
+enum VarietyArg {
+    #[default]
+    Jinong1,
+    Jinong2,
+    Jinong3,
+}
+
+impl From<VarietyArg> for Variety {
+    fn from(v: VarietyArg) -> Variety {
+        match v {
+            VarietyArg::Jinong1 => Variety::Jinong1,
+            VarietyArg::Jinong2 => Variety::Jinong2,
+            VarietyArg::Jinong3 => Variety::Jinong3,
+        }
+    }
+}
+
+/// A bad-input error: exit code 2.
+struct BadInput(String);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => run(RunArgs::default()),
+        Some(Command::Run(a)) => run(a),
+        Some(Command::Rigs) => {
+            rigs();
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Bench(a)) => bench_cmd(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(BadInput(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Mean dimensions (Table 2), mm: length, width, thickness.
+fn mean_dimensions_mm(v: Variety) -> [f64; 3] {
+    match v {
+        Variety::Jinong1 => [9.63, 9.11, 7.94],
+        Variety::Jinong2 => [8.02, 13.70, 5.80],
+        Variety::Jinong3 => [11.86, 11.45, 9.49],
+    }
+}
+
+fn variety_name(v: Variety) -> &'static str {
+    match v {
+        Variety::Jinong1 => "Jinong 1",
+        Variety::Jinong2 => "Jinong 2",
+        Variety::Jinong3 => "Jinong 3",
+    }
+}
+
+fn plate_from(name: &str) -> Result<u8, BadInput> {
+    match name {
+        "steel" => Ok(materials::STEEL),
+        "pmma" => Ok(materials::PMMA),
+        "copper" => Ok(materials::COPPER),
+        _ => Err(BadInput(format!(
+            "plate = {name:?} is not a plate material (valid: steel, pmma, copper)"
+        ))),
+    }
+}
+
+fn parse_f64(key: &str, v: &str) -> Result<f64, BadInput> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| BadInput(format!("{key} = {v:?} is not a finite number")))
+}
+
+fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
+    let rig = a.rig.as_deref().unwrap_or("free-fall");
+    if rig != "free-fall" {
+        return Err(BadInput(format!(
+            "unknown rig {rig:?} (valid: free-fall; `chufa bench` runs the settled box)"
+        )));
+    }
+    let variety: Variety = a.variety.into();
+    let (mut height, mut plate_name) = (100.0, "steel".to_string());
+    for kv in &a.set {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| BadInput(format!("--set {kv:?}: expected KEY=VALUE")))?;
+        match k {
+            "drop_height_mm" => height = parse_f64(k, v)?,
+            "plate" => plate_name = v.to_string(),
+            _ => {
+                return Err(BadInput(format!(
+                    "unknown parameter {k:?} for free-fall (valid: drop_height_mm, plate)"
+                )));
+            }
+        }
+    }
+    let plate = plate_from(&plate_name)?;
+    // Until the seed shape builders land, the seed is the sphere of its mean dimensions' volume.
+    let [l, w, t] = mean_dimensions_mm(variety);
+    let d_eq = (l * w * t).cbrt() * 1e-3;
+    let seed: Clump = Clump::sphere(
+        0.5 * d_eq,
+        materials::seed_density(variety),
+        materials::SEED,
+    );
+    let mut ff =
+        FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
+    let input_e = materials::seed_surface_restitution(variety, plate).unwrap_or(f64::NAN);
+    let out = match execute(&mut ff, &PaperModel::default(), |_, _| true) {
+        Ok(o) => o,
+        Err(chufa::RunError::Setup(e)) => return Err(BadInput(e.to_string())),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(3));
+        }
+    };
+    let get = |k: &str| {
+        out.outputs
+            .iter()
+            .find(|(kk, _)| *kk == k)
+            .map(|x| x.1)
+            .unwrap_or(f64::NAN)
+    };
+    if a.json {
+        let j = run_json(
+            &out,
+            &[
+                ("variety", json!(variety_name(variety)), ""),
+                ("plate", json!(plate_name), ""),
+                ("drop_height_mm", json!(height), "mm"),
+                ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
+                ("restitution_input", json!(input_e), "1"),
+            ],
+        );
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("serialisable")
+        );
+    } else {
+        println!(
+            "free-fall: {} seed (sphere of the mean-dimension volume, d = {:.2} mm) dropped {} mm on {}",
+            variety_name(variety),
+            d_eq * 1e3,
+            height,
+            plate_name
+        );
+        println!(
+            "  rebound height {:.2} mm, impact speed {:.3} m/s",
+            get("rebound_height_mm"),
+            get("impact_speed_m_s")
+        );
+        println!(
+            "  restitution sqrt(h/H) = {:.4}   (model input and paper Table 4: {:.2})",
+            get("restitution"),
+            input_e
+        );
+        println!(
+            "  {} steps of {:.1e} s in {:.3} s wall time",
+            out.steps, 1e-5, out.wall_time_s
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_json(out: &Outcome, params: &[(&str, Value, &str)]) -> Value {
+    let parameters: serde_json::Map<String, Value> = params
+        .iter()
+        .map(|(k, v, u)| (k.to_string(), json!({"value": v, "unit": u})))
+        .collect();
+    let outputs: serde_json::Map<String, Value> = out
+        .outputs
+        .iter()
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
+    json!({
+        "rig": out.rig,
+        "parameters": parameters,
+        "outputs": outputs,
+        "particles": out.particles,
+        "spheres": out.spheres,
+        "steps": out.steps,
+        "simulated_time_s": out.simulated_time_s,
+        "wall_time_s": out.wall_time_s,
+    })
+}
+
+fn rigs() {
+    println!("free-fall     a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)");
+    println!(
+        "  parameters: drop_height_mm (mm, default 100, (0, 5000]), plate (steel|pmma|copper, default steel)"
+    );
+    println!("  outputs:    restitution (1), rebound_height_mm (mm), impact_speed_m_s (m/s)");
+    println!("settled-box   the LAMMPS reference problem, run by `chufa bench`");
+}
+
+fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
+    if a.threads != 1 {
+        return Err(BadInput(format!(
+            "--threads {} is not available yet: this release steps on one thread (valid: 1)",
+            a.threads
+        )));
+    }
+    if a.count == 0 || a.count > 10_000 * 10 {
+        return Err(BadInput(format!(
+            "--count {} is outside 1..=100000",
+            a.count
+        )));
+    }
+    if a.steps == 0 {
+        return Err(BadInput(
+            "--steps 0: the timed stage needs at least one step".into(),
+        ));
+    }
+    let opts = BenchOptions {
+        particle: if a.clumps {
+            Particle::Clump9
+        } else {
+            Particle::Sphere
+        },
+        count: a.count,
+        settle_steps: a.settle_steps,
+        timed_steps: a.steps,
+    };
+    let tty = std::io::stderr().is_terminal() && !a.json;
+    let report = match bench::run(&opts, |done| {
+        if tty && done % 5000 == 0 {
+            eprint!("\rsettling: {done}/{} steps", opts.settle_steps);
+        }
+    }) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(3));
+        }
+    };
+    if tty {
+        eprintln!();
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&report).expect("serialisable"));
+    } else {
+        println!(
+            "settled box: {} {}s ({} spheres), settled {} steps in {:.1} s",
+            report.particles,
+            report.particle,
+            report.spheres,
+            report.settle_steps,
+            report.settle_wall_time_s
+        );
+        println!(
+            "timed {} steps in {:.3} s: {:.3} M particle-steps/s, {:.3} M sphere-steps/s (1 thread)",
+            report.timed_steps,
+            report.timed_wall_time_s,
+            report.particle_steps_per_s / 1e6,
+            report.sphere_steps_per_s / 1e6
+        );
+        println!(
+            "contacts per particle {:.3}, wall contacts {}, pair-list builds in the timed stage {}",
+            report.contacts_per_particle, report.wall_contacts, report.timed_rebuilds
+        );
+        println!(
+            "memory: {:.1} MB allocated; {} B per sphere, {} B per listed pair, {} B per body",
+            report.memory_bytes as f64 / 1e6,
+            report.bytes_per_sphere,
+            report.bytes_per_pair,
+            report.bytes_per_body
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -13,7 +13,8 @@ pub fn seed_material() -> Material {
 pub fn one_material(e: f64, mu_s: f64, mu_r: f64) -> MaterialTable {
     let mut t = MaterialTable::new();
     let m = t.add(seed_material()).unwrap();
-    t.set_pair(m, m, Interaction::new(e, mu_s, mu_r).unwrap()).unwrap();
+    t.set_pair(m, m, Interaction::new(e, mu_s, mu_r).unwrap())
+        .unwrap();
     t
 }
 

@@ -1,10 +1,10 @@
 //! Verification 4–8: friction on an incline, rolling resistance, torque-free clumps, an elastic
 //! gas and determinism.
 
-use chufa::rng::SplitMix64;
 use chufa_contact::{ConstantTorque, HertzMindlin, PaperModel};
 use chufa_core::glam::{DQuat, DVec3};
 use chufa_core::{Body, BodyDesc, Clump, SphereDef, Wall, World};
+use chufa_rigs::SplitMix64;
 use chufa_tests::{one_material, storage, world};
 
 /// An asymmetric clump: principal moments all different.
@@ -31,7 +31,11 @@ fn place_tripod(w: &mut World<'_>) -> usize {
     let spheres: Vec<SphereDef> = (0..3)
         .map(|k| {
             let a = k as f64 * 2.0 * std::f64::consts::PI / 3.0;
-            SphereDef { offset: DVec3::new(a.cos(), a.sin(), 0.0) * 0.003, radius: 0.002, material: 0 }
+            SphereDef {
+                offset: DVec3::new(a.cos(), a.sin(), 0.0) * 0.003,
+                radius: 0.002,
+                material: 0,
+            }
         })
         .collect();
     let (c, rot): (Clump, _) = Clump::from_sphere_sum(&spheres, 1340.0).unwrap();
@@ -68,9 +72,16 @@ fn clump_on_incline_sticks_or_slides_with_coulomb_acceleration() {
         if slides {
             let a = (v2 - v1) / (t2 - t1);
             let exact = 9.81 * (th.sin() - mu * th.cos());
-            assert!((a - exact).abs() < 0.01 * exact, "tan θ = {tan_theta}: a = {a}, exact {exact}");
+            assert!(
+                (a - exact).abs() < 0.01 * exact,
+                "tan θ = {tan_theta}: a = {a}, exact {exact}"
+            );
         } else {
-            assert!((x2 - x1).abs() < 1e-6, "tan θ = {tan_theta}: crept {} m", x2 - x1);
+            assert!(
+                (x2 - x1).abs() < 1e-6,
+                "tan θ = {tan_theta}: crept {} m",
+                x2 - x1
+            );
             assert!(w.bodies()[b].velocity.length() < 1e-4);
         }
     }
@@ -123,15 +134,28 @@ fn rolling_friction_decelerates_and_stops_without_chatter() {
         }
     }
     // Deceleration from samples well inside the rolling phase (after 0.05 s, before 0.8 t_stop).
-    let inside: Vec<_> =
-        samples.iter().filter(|(t, _)| *t > 0.05 && *t < 0.8 * t_stop).copied().collect();
+    let inside: Vec<_> = samples
+        .iter()
+        .filter(|(t, _)| *t > 0.05 && *t < 0.8 * t_stop)
+        .copied()
+        .collect();
     let (ta, va) = inside[0];
     let (tb, vb) = inside[inside.len() - 1];
     let a = (va - vb) / (tb - ta);
-    assert!((a - exact).abs() < 0.02 * exact, "deceleration {a} vs {exact}");
+    assert!(
+        (a - exact).abs() < 0.02 * exact,
+        "deceleration {a} vs {exact}"
+    );
     let b = w.bodies()[0];
-    assert!(b.velocity.length() < 1e-5, "at rest: v = {}", b.velocity.length());
-    assert!(late_max < 1e-5, "at rest: ω up to {late_max} rad/s in the last 0.2 s");
+    assert!(
+        b.velocity.length() < 1e-5,
+        "at rest: v = {}",
+        b.velocity.length()
+    );
+    assert!(
+        late_max < 1e-5,
+        "at rest: ω up to {late_max} rad/s in the last 0.2 s"
+    );
     assert_eq!(sign_flips, 0, "spin reversed {sign_flips} times: chatter");
 }
 
@@ -163,18 +187,15 @@ fn torque_free_clump_conserves_momentum_and_flips_near_intermediate_axis() {
     let dl = (b.angular_momentum - l0).length() / l0.length();
     assert!(dl < 1e-6, "angular momentum drift {dl}");
     assert!(worst_e < 1e-4, "energy error {worst_e}");
-    assert!(flipped, "spin about the intermediate axis must flip (tennis-racket effect)");
+    assert!(
+        flipped,
+        "spin about the intermediate axis must flip (tennis-racket effect)"
+    );
     assert!((b.orientation.length() - 1.0).abs() < 1e-12);
 }
 
 /// A box of asymmetric clumps with random velocities and spins.
-fn gas(
-    s: &mut chufa::HeapStorage,
-    e: f64,
-    mu: f64,
-    seed: u64,
-    skin: f64,
-) -> World<'_> {
+fn gas(s: &mut chufa::HeapStorage, e: f64, mu: f64, seed: u64, skin: f64) -> World<'_> {
     let half = 0.02;
     let mut w = world(s, one_material(e, mu, 0.0), 2e-6, half);
     let mut cfg = *w.config();
@@ -194,7 +215,12 @@ fn gas(
             for iz in 0..3 {
                 let p = DVec3::new(ix as f64, iy as f64, iz as f64) * 0.012 - DVec3::splat(0.012);
                 let mut d = BodyDesc::at_rest(c.view(), p);
-                d.orientation = DQuat::from_euler(chufa_core::glam::EulerRot::XYZ, u() * 6.0, u() * 6.0, u() * 6.0);
+                d.orientation = DQuat::from_euler(
+                    chufa_core::glam::EulerRot::XYZ,
+                    u() * 6.0,
+                    u() * 6.0,
+                    u() * 6.0,
+                );
                 d.velocity = DVec3::new(u(), u(), u()) * 2.0;
                 d.angular_velocity = DVec3::new(u(), u(), u()) * 200.0;
                 w.add_body(d, &c.spheres).unwrap();
@@ -222,7 +248,10 @@ fn elastic_gas_of_clumps_conserves_energy() {
         w.step(&model, &mut ()).unwrap();
     }
     let drift = (w.kinetic_energy() - e0).abs() / e0;
-    assert!(collisions > 10_000, "the gas must collide: {collisions} contact-steps");
+    assert!(
+        collisions > 10_000,
+        "the gas must collide: {collisions} contact-steps"
+    );
     assert!(drift < 1e-3, "energy drift {drift}");
 }
 
@@ -246,7 +275,13 @@ fn identical_runs_are_bit_identical_and_independent_of_list_rebuilds() {
     assert_eq!(a, b);
     assert_ne!(ra, rc, "the skins must give different rebuild schedules");
     for (x, y) in a.iter().zip(&c) {
-        assert_eq!(x.position.to_array().map(f64::to_bits), y.position.to_array().map(f64::to_bits));
-        assert_eq!(x.angular_momentum.to_array().map(f64::to_bits), y.angular_momentum.to_array().map(f64::to_bits));
+        assert_eq!(
+            x.position.to_array().map(f64::to_bits),
+            y.position.to_array().map(f64::to_bits)
+        );
+        assert_eq!(
+            x.angular_momentum.to_array().map(f64::to_bits),
+            y.angular_momentum.to_array().map(f64::to_bits)
+        );
     }
 }

@@ -108,9 +108,20 @@ fn hertz_peak_force_and_duration() {
             }
         }
         let dur = steps as f64 * dt;
-        assert!((peak - exact.peak_force).abs() < 0.02 * exact.peak_force, "v={v}: peak {peak} vs {}", exact.peak_force);
-        assert!((dur - exact.duration).abs() < 0.02 * exact.duration, "v={v}: duration {dur} vs {}", exact.duration);
-        assert!((w.bodies()[0].velocity.z - v).abs() < 1e-3 * v, "elastic rebound");
+        assert!(
+            (peak - exact.peak_force).abs() < 0.02 * exact.peak_force,
+            "v={v}: peak {peak} vs {}",
+            exact.peak_force
+        );
+        assert!(
+            (dur - exact.duration).abs() < 0.02 * exact.duration,
+            "v={v}: duration {dur} vs {}",
+            exact.duration
+        );
+        assert!(
+            (w.bodies()[0].velocity.z - v).abs() < 1e-3 * v,
+            "elastic rebound"
+        );
     }
 }
 
@@ -125,7 +136,10 @@ fn oblique_impact_sliding_regime() {
     for deg in [60.0f64, 70.0, 80.0] {
         let th = deg.to_radians();
         let (vn, vt) = (th.cos(), th.sin());
-        assert!(vt / vn > 3.5 * mu * (1.0 + e), "case must be in the sliding regime");
+        assert!(
+            vt / vn > 3.5 * mu * (1.0 + e),
+            "case must be in the sliding regime"
+        );
         let mut s = storage(1, 1);
         let dt = plane_duration() / 400.0;
         let mut w = world(&mut s, one_material(e, mu, 0.0), dt, 0.05);
@@ -138,9 +152,20 @@ fn oblique_impact_sliding_regime() {
         let body = w.bodies()[0];
         let vt_exp = vt - mu * (1.0 + e) * vn;
         let w_exp = 2.5 * mu * (1.0 + e) * vn / R;
-        assert!((body.velocity.x - vt_exp).abs() < 0.03 * vt_exp, "{deg}°: vt' {} vs {vt_exp}", body.velocity.x);
+        assert!(
+            (body.velocity.x - vt_exp).abs() < 0.03 * vt_exp,
+            "{deg}°: vt' {} vs {vt_exp}",
+            body.velocity.x
+        );
         // Sliding in +x on a plane below spins the ball about +y.
-        assert!((body.angular_velocity.y - w_exp).abs() < 0.03 * w_exp, "{deg}°: ω' {} vs {w_exp}", body.angular_velocity.y);
-        assert!((body.velocity.z - e * vn).abs() < 0.01 * e * vn, "{deg}°: normal rebound");
+        assert!(
+            (body.angular_velocity.y - w_exp).abs() < 0.03 * w_exp,
+            "{deg}°: ω' {} vs {w_exp}",
+            body.angular_velocity.y
+        );
+        assert!(
+            (body.velocity.z - e * vn).abs() < 0.01 * e * vn,
+            "{deg}°: normal rebound"
+        );
     }
 }

@@ -167,7 +167,11 @@ impl ContactModel for Epsd {
             let arm_i = g.lever_i.length_squared();
             let arm_j = g.lever_j.length_squared();
             let ii = g.inertia_i + g.mass_i * arm_i;
-            let ij = if g.wall { f64::INFINITY } else { g.inertia_j + g.mass_j * arm_j };
+            let ij = if g.wall {
+                f64::INFINITY
+            } else {
+                g.inertia_j + g.mass_j * arm_j
+            };
             let ir = 1.0 / (1.0 / ii + 1.0 / ij);
             let cr = 2.0 * self.damping_ratio * libm::sqrt(ir * kr);
             h.rolling - wr * cr

@@ -1,0 +1,182 @@
+//! The free-fall restitution test (paper Section 3, Figure 9a, eq. 6): a seed released from
+//! `drop_height_mm` above a plate; the rebound height h of its lowest point gives e = √(h/H).
+
+use chufa_contact::materials::{self, ParameterSet, Variety};
+use chufa_core::glam::DVec3;
+use chufa_core::{
+    BodyDesc, Clump, Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, World,
+    WorldConfig,
+};
+
+/// Phases of the drop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Fall,
+    Contact,
+    Rebound,
+    Done,
+}
+
+/// A single seed dropped on a plate.
+#[derive(Clone, Debug)]
+pub struct FreeFall {
+    /// Variety (material and measured pair values).
+    pub variety: Variety,
+    /// Plate material index: [`materials::PMMA`], [`materials::STEEL`] or [`materials::COPPER`].
+    pub plate: u8,
+    /// Release height of the lowest point above the plate, mm.
+    pub drop_height_mm: f64,
+    /// The seed particle.
+    pub seed: Clump,
+    /// Time step, s.
+    pub dt: f64,
+    phase: Phase,
+    lowest_offset: f64,
+    apex: f64,
+    impact_speed: f64,
+}
+
+const OUTPUTS: &[OutputSpec] = &[
+    OutputSpec {
+        key: "restitution",
+        unit: "1",
+        doc: "sqrt(h/H) from the rebound apex (eq. 6)",
+    },
+    OutputSpec {
+        key: "rebound_height_mm",
+        unit: "mm",
+        doc: "rebound height h of the lowest point",
+    },
+    OutputSpec {
+        key: "impact_speed_m_s",
+        unit: "m/s",
+        doc: "speed just before the impact",
+    },
+];
+
+impl FreeFall {
+    /// A drop of `seed` of `variety` on `plate` from `drop_height_mm`, with time step `dt`.
+    pub fn new(
+        variety: Variety,
+        plate: u8,
+        drop_height_mm: f64,
+        seed: Clump,
+        dt: f64,
+    ) -> Result<Self, ParamError> {
+        if !(drop_height_mm > 0.0 && drop_height_mm <= 5000.0) {
+            return Err(ParamError {
+                field: "drop_height_mm",
+                value: drop_height_mm,
+                range: "(0, 5000] mm",
+            });
+        }
+        if materials::seed_surface_restitution(variety, plate).is_none() {
+            return Err(ParamError {
+                field: "plate",
+                value: plate as f64,
+                range: "pmma, steel or copper",
+            });
+        }
+        Ok(FreeFall {
+            variety,
+            plate,
+            drop_height_mm,
+            seed,
+            dt,
+            phase: Phase::Fall,
+            lowest_offset: 0.0,
+            apex: 0.0,
+            impact_speed: 0.0,
+        })
+    }
+
+    fn lowest_point(&self, world: &World<'_>) -> f64 {
+        world
+            .spheres()
+            .iter()
+            .map(|s| s.position.z - s.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+impl Rig for FreeFall {
+    fn name(&self) -> &'static str {
+        "free-fall"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        OUTPUTS
+    }
+    /// The measured material table of the variety (free fall reproduces its own experiment).
+    fn materials(&self) -> Result<MaterialTable, Error> {
+        materials::table(self.variety, ParameterSet::Measured)
+    }
+    fn config(&self) -> WorldConfig {
+        let h = self.drop_height_mm * 1e-3;
+        let lo = DVec3::new(-0.05, -0.05, -0.01);
+        let mut c = WorldConfig::new(self.dt, lo, DVec3::new(0.05, 0.05, h + 0.05));
+        c.skin = 2e-4;
+        c
+    }
+    fn capacity(&self) -> (usize, usize) {
+        (1, self.seed.spheres.len())
+    }
+    fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
+        self.lowest_offset = self
+            .seed
+            .spheres
+            .iter()
+            .map(|s| s.offset.z - s.radius)
+            .fold(f64::INFINITY, f64::min);
+        let h = self.drop_height_mm * 1e-3;
+        let pos = DVec3::new(0.0, 0.0, h - self.lowest_offset);
+        world.add_body(BodyDesc::at_rest(self.seed.view(), pos), &self.seed.spheres)?;
+        world.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, self.plate))?;
+        self.phase = Phase::Fall;
+        Ok(())
+    }
+    fn control(&mut self, world: &mut World<'_>) -> Control {
+        let b = world.bodies()[0];
+        let touching = world.stats().wall_contacts > 0;
+        match self.phase {
+            Phase::Fall if touching => self.phase = Phase::Contact,
+            Phase::Fall => self.impact_speed = -b.velocity.z,
+            Phase::Contact if !touching => self.phase = Phase::Rebound,
+            Phase::Rebound if b.velocity.z <= 0.0 => {
+                self.apex = self.lowest_point(world);
+                self.phase = Phase::Done;
+            }
+            _ => {}
+        }
+        if self.phase == Phase::Done {
+            Control::Done
+        } else {
+            Control::Continue
+        }
+    }
+    fn output(&self, key: &str) -> Option<f64> {
+        if self.phase != Phase::Done {
+            return None;
+        }
+        match key {
+            "restitution" => Some(libm::sqrt(
+                self.apex.max(0.0) / (self.drop_height_mm * 1e-3),
+            )),
+            "rebound_height_mm" => Some(self.apex * 1e3),
+            "impact_speed_m_s" => Some(self.impact_speed),
+            _ => None,
+        }
+    }
+    fn phase(&self) -> &'static str {
+        match self.phase {
+            Phase::Fall => "fall",
+            Phase::Contact => "impact",
+            Phase::Rebound => "rebound",
+            Phase::Done => "done",
+        }
+    }
+    fn max_steps(&self, _world: &World<'_>) -> u64 {
+        // Fall and rebound take at most 2 √(2H/g) plus a margin.
+        let t = 2.0 * libm::sqrt(2.0 * self.drop_height_mm * 1e-3 / 9.81) + 0.05;
+        (t / self.dt) as u64 + 1000
+    }
+}
