@@ -227,24 +227,25 @@ impl BodyDesc {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Body {
+    // The fields a contact reads come first (two cache lines).
     /// Centre of mass, m.
     pub position: DVec3,
     /// Velocity, m/s.
     pub velocity: DVec3,
+    /// Angular velocity, world frame, rad/s (derived from the momentum each half step).
+    pub angular_velocity: DVec3,
+    /// 1 / mass (0 for kinematic bodies).
+    pub inv_mass: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Smallest principal moment, used to cap stopping torques.
+    pub min_inertia: f64,
     /// Orientation, body → world.
     pub orientation: DQuat,
     /// Angular momentum about the centre of mass, world frame, kg m²/s.
     pub angular_momentum: DVec3,
-    /// Angular velocity, world frame, rad/s (derived from the momentum each half step).
-    pub angular_velocity: DVec3,
-    /// Mass, kg.
-    pub mass: f64,
-    /// 1 / mass (0 for kinematic bodies).
-    pub inv_mass: f64,
     /// Principal moments of inertia, kg m².
     pub inertia: DVec3,
-    /// Smallest principal moment, used to cap stopping torques.
-    pub min_inertia: f64,
     /// Contact and hook force of the last step, N.
     pub force: DVec3,
     /// Contact and hook torque of the last step, N m.
@@ -284,7 +285,7 @@ impl Body {
     }
 
     /// ω = R I⁻¹ Rᵀ L.
-    #[inline]
+    #[inline(always)]
     pub fn omega_from_momentum(&self) -> DVec3 {
         if self.is_isotropic() {
             return self.angular_momentum / self.inertia.x;

@@ -8,9 +8,9 @@
 //!    since the last build, the pair list is rebuilt from a cell grid and histories carried over.
 //! 3. Every listed pair within reach is evaluated by the [`ContactModel`]; pairs that opened
 //!    drop their history.
-//! 4. Forces are summed per body in a canonical order (own pairs by partner index, then reverse
-//!    pairs by owner index, then walls), so the result never depends on when the list was rebuilt
-//!    or on how many threads evaluated the pairs.
+//! 4. Forces are summed per sphere in a canonical order (pairs where it is `j` by `i`, then
+//!    where it is `i` by `j`, then walls), then per body over its spheres, so the result never
+//!    depends on when the list was rebuilt.
 //! 5. Hooks add body forces; second half-kick.
 
 use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free};
@@ -116,10 +116,6 @@ pub struct Pair {
     pub history: History,
     /// Force on sphere `i` (opposite on `j`), N.
     pub force: DVec3,
-    /// Torque on the body of `i` about its centre of mass, N m.
-    pub torque_i: DVec3,
-    /// Torque on the body of `j` about its centre of mass, N m.
-    pub torque_j: DVec3,
 }
 
 impl Pair {
@@ -134,8 +130,6 @@ impl Pair {
             extra: [0.0; 2],
         },
         force: DVec3::ZERO,
-        torque_i: DVec3::ZERO,
-        torque_j: DVec3::ZERO,
     };
 }
 
@@ -153,8 +147,6 @@ pub struct WallPair {
     pub history: History,
     /// Force on the sphere (opposite on the wall), N.
     pub force: DVec3,
-    /// Torque on the sphere's body, N m.
-    pub torque_i: DVec3,
     /// Contact point, m.
     pub point: DVec3,
 }
@@ -167,18 +159,18 @@ impl WallPair {
         active: false,
         history: Pair::ZERO.history,
         force: DVec3::ZERO,
-        torque_i: DVec3::ZERO,
         point: DVec3::ZERO,
     };
 }
 
-/// Per-sphere bookkeeping of the pair list (ranges into the pair, reverse and wall lists).
+/// Per-sphere bookkeeping: ranges into the pair and wall lists, and the force and torque (about
+/// the body's centre of mass) accumulated on the sphere in the current step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SphereAux {
+    force: DVec3,
+    torque: DVec3,
     pair_start: u32,
     pair_end: u32,
-    rev_start: u32,
-    rev_end: u32,
     wall_start: u32,
     wall_end: u32,
     cell: u32,
@@ -189,10 +181,10 @@ pub struct SphereAux {
 impl SphereAux {
     /// A zeroed entry, for const storage initialisation.
     pub const ZERO: SphereAux = SphereAux {
+        force: DVec3::ZERO,
+        torque: DVec3::ZERO,
         pair_start: 0,
         pair_end: 0,
-        rev_start: 0,
-        rev_end: 0,
         wall_start: 0,
         wall_end: 0,
         cell: 0,
@@ -202,8 +194,8 @@ impl SphereAux {
 }
 
 /// The buffers a world works in, supplied by the caller (a static on a controller, `Vec`s on a
-/// workstation). Capacities: bodies, spheres (and `aux`), pairs (and `reverse`; two pair buffers
-/// are swapped at each rebuild), wall pairs, grid cells (`cells.len() - 1` cells).
+/// workstation). Capacities: bodies, spheres (and `aux`), pairs (two buffers, swapped at each
+/// rebuild), wall pairs (likewise), grid cells (`cells.len() - 1` cells).
 pub struct Buffers<'a> {
     /// Bodies.
     pub bodies: &'a mut [Body],
@@ -215,8 +207,6 @@ pub struct Buffers<'a> {
     pub pairs: &'a mut [Pair],
     /// Second pair list (the previous build).
     pub pairs_back: &'a mut [Pair],
-    /// Reverse index, as long as `pairs`.
-    pub reverse: &'a mut [u32],
     /// Wall pair list.
     pub wall_pairs: &'a mut [WallPair],
     /// Second wall pair list.
@@ -239,7 +229,6 @@ pub struct StaticStorage<
     aux: [SphereAux; S],
     pairs: [Pair; P],
     pairs_back: [Pair; P],
-    reverse: [u32; P],
     wall_pairs: [WallPair; W],
     wall_pairs_back: [WallPair; W],
     cells: [u32; G],
@@ -264,7 +253,6 @@ impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: us
             aux: [SphereAux::ZERO; S],
             pairs: [Pair::ZERO; P],
             pairs_back: [Pair::ZERO; P],
-            reverse: [0; P],
             wall_pairs: [WallPair::ZERO; W],
             wall_pairs_back: [WallPair::ZERO; W],
             cells: [0; G],
@@ -279,7 +267,6 @@ impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: us
             aux: &mut self.aux,
             pairs: &mut self.pairs,
             pairs_back: &mut self.pairs_back,
-            reverse: &mut self.reverse,
             wall_pairs: &mut self.wall_pairs,
             wall_pairs_back: &mut self.wall_pairs_back,
             cells: &mut self.cells,
@@ -292,8 +279,8 @@ pub const BYTES_PER_BODY: usize = core::mem::size_of::<Body>();
 /// Bytes per sphere (sphere plus its list bookkeeping).
 pub const BYTES_PER_SPHERE: usize =
     core::mem::size_of::<Sphere>() + core::mem::size_of::<SphereAux>();
-/// Bytes per listed pair (two buffers plus the reverse index).
-pub const BYTES_PER_PAIR: usize = 2 * core::mem::size_of::<Pair>() + 4;
+/// Bytes per listed pair (two buffers).
+pub const BYTES_PER_PAIR: usize = 2 * core::mem::size_of::<Pair>();
 /// Bytes per listed wall pair (two buffers).
 pub const BYTES_PER_WALL_PAIR: usize = 2 * core::mem::size_of::<WallPair>();
 
@@ -376,12 +363,10 @@ impl<'a> World<'a> {
                 capacity: buffers.aux.len(),
             });
         }
-        if buffers.reverse.len() < buffers.pairs.len()
-            || buffers.pairs_back.len() < buffers.pairs.len()
-        {
+        if buffers.pairs_back.len() < buffers.pairs.len() {
             return Err(Error::Capacity {
                 what: "pair buffers",
-                capacity: buffers.reverse.len(),
+                capacity: buffers.pairs_back.len(),
             });
         }
         if buffers.wall_pairs_back.len() < buffers.wall_pairs.len() {
@@ -808,6 +793,11 @@ impl<'a> World<'a> {
         let bodies = &self.buf.bodies[..self.n_bodies];
         let spheres = &self.buf.spheres[..self.n_spheres];
         let mats = &self.materials;
+        let aux = &mut self.buf.aux[..self.n_spheres];
+        for a in aux.iter_mut() {
+            a.force = DVec3::ZERO;
+            a.torque = DVec3::ZERO;
+        }
         let mut contacts = 0usize;
         let mut worst: f64 = 0.0;
         let mut err = None;
@@ -898,9 +888,16 @@ impl<'a> World<'a> {
             );
             let f = n * out.normal + out.tangential;
             p.force = f;
-            p.torque_i = lever_i.cross(f) + out.torque_i;
-            p.torque_j = -lever_j.cross(f) + out.torque_j;
             p.active = true;
+            // Scatter in list order (i ascending, then j): each sphere receives the pairs where it
+            // is `j` (by i), then those where it is `i` (by j), an order fixed by the active
+            // contacts alone.
+            let ai = &mut aux[p.i as usize];
+            ai.force += f;
+            ai.torque += lever_i.cross(f) + out.torque_i;
+            let aj = &mut aux[p.j as usize];
+            aj.force -= f;
+            aj.torque += out.torque_j - lever_j.cross(f);
             contacts += 1;
         }
 
@@ -985,9 +982,11 @@ impl<'a> World<'a> {
             );
             let f = n * out.normal + out.tangential;
             p.force = f;
-            p.torque_i = lever_i.cross(f) + out.torque_i;
             p.point = point;
             p.active = true;
+            let a = &mut aux[p.sphere as usize];
+            a.force += f;
+            a.torque += lever_i.cross(f) + out.torque_i;
             wall_contacts += 1;
         }
         self.stats.contacts = contacts;
@@ -998,33 +997,14 @@ impl<'a> World<'a> {
     }
 
     fn reduce(&mut self) {
-        let pairs = &self.buf.pairs[..self.n_pairs];
         let wps = &self.buf.wall_pairs[..self.n_wall_pairs];
-        let rev = &self.buf.reverse[..self.n_pairs];
         let aux = &self.buf.aux[..self.n_spheres];
         for b in &mut self.buf.bodies[..self.n_bodies] {
             let mut f = DVec3::ZERO;
             let mut t = DVec3::ZERO;
             for a in &aux[b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize] {
-                for p in &pairs[a.pair_start as usize..a.pair_end as usize] {
-                    if p.active {
-                        f += p.force;
-                        t += p.torque_i;
-                    }
-                }
-                for &k in &rev[a.rev_start as usize..a.rev_end as usize] {
-                    let p = &pairs[k as usize];
-                    if p.active {
-                        f -= p.force;
-                        t += p.torque_j;
-                    }
-                }
-                for p in &wps[a.wall_start as usize..a.wall_end as usize] {
-                    if p.active {
-                        f += p.force;
-                        t += p.torque_i;
-                    }
-                }
+                f += a.force;
+                t += a.torque;
             }
             b.force = f;
             b.torque = t;
@@ -1203,26 +1183,6 @@ impl<'a> World<'a> {
             aux[s].wall_end = nw as u32;
         }
         self.n_wall_pairs = nw;
-
-        // Reverse index: for each sphere, the pairs where it is `j`, ordered by owner.
-        for a in aux.iter_mut() {
-            a.rev_end = 0;
-        }
-        for p in &self.buf.pairs[..np] {
-            aux[p.j as usize].rev_end += 1;
-        }
-        let mut acc = 0u32;
-        for a in aux.iter_mut() {
-            let count = a.rev_end;
-            a.rev_start = acc;
-            a.rev_end = acc;
-            acc += count;
-        }
-        for (k, p) in self.buf.pairs[..np].iter().enumerate() {
-            let a = &mut aux[p.j as usize];
-            self.buf.reverse[a.rev_end as usize] = k as u32;
-            a.rev_end += 1;
-        }
 
         for (a, s) in aux.iter_mut().zip(spheres) {
             a.ref_position = s.position;

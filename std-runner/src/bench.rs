@@ -20,6 +20,8 @@ pub struct BenchOptions {
     pub settle_steps: u64,
     /// Timed steps (2,000 in the reference).
     pub timed_steps: u64,
+    /// Rolling friction of every pair (0.05 in the reference).
+    pub rolling_friction: f64,
 }
 
 impl Default for BenchOptions {
@@ -29,6 +31,7 @@ impl Default for BenchOptions {
             count: 10_000,
             settle_steps: 60_000,
             timed_steps: 2_000,
+            rolling_friction: 0.05,
         }
     }
 }
@@ -68,7 +71,7 @@ pub struct BenchReport {
     pub memory_bytes: usize,
     /// Bytes per sphere (sphere plus bookkeeping).
     pub bytes_per_sphere: usize,
-    /// Bytes per listed pair (two buffers and the reverse index).
+    /// Bytes per listed pair (two buffers).
     pub bytes_per_pair: usize,
     /// Bytes per body.
     pub bytes_per_body: usize,
@@ -86,15 +89,15 @@ fn settle(
     rig: &mut SettledBox,
     world: &mut World<'_>,
     steps: u64,
-    progress: &mut impl FnMut(u64),
+    progress: &mut impl FnMut(u64, &World<'_>),
 ) -> Result<(), BenchError> {
     let model = PaperModel::default();
     let mut done = 0;
     if steps > 0 {
-        run_rig(rig, world, &model, &mut (), steps, |_, _| {
+        run_rig(rig, world, &model, &mut (), steps, |w, _| {
             done += 1;
             if done % 1000 == 0 {
-                progress(done);
+                progress(done, w);
             }
             true
         })
@@ -109,10 +112,11 @@ fn settle(
 /// packing made of 9-sphere clumps".
 pub fn with_settled<T>(
     opts: &BenchOptions,
-    mut progress: impl FnMut(u64),
+    mut progress: impl FnMut(u64, &World<'_>),
     f: impl FnOnce(&mut World<'_>, usize) -> T,
 ) -> Result<T, BenchError> {
     let mut rig = SettledBox::new(opts.count, Particle::Sphere, opts.settle_steps);
+    rig.rolling_friction = opts.rolling_friction;
     let (b, s) = rig.capacity();
     let cap = Capacity::for_particles(b, s);
     let mut storage = HeapStorage::new(cap);
@@ -123,6 +127,7 @@ pub fn with_settled<T>(
         return Ok(f(&mut world, cap.bytes()));
     }
     let mut crig = SettledBox::new(opts.count, Particle::Clump9, CLUMP_SETTLE_STEPS);
+    crig.rolling_friction = opts.rolling_friction;
     let (cb, cs) = crig.capacity();
     let ccap = Capacity::for_particles(cb, cs);
     let mut cstorage = HeapStorage::new(ccap);
@@ -134,8 +139,11 @@ pub fn with_settled<T>(
     Ok(f(&mut cworld, ccap.bytes()))
 }
 
-/// Run the benchmark; `progress` is told the settling steps done.
-pub fn run(opts: &BenchOptions, progress: impl FnMut(u64)) -> Result<BenchReport, BenchError> {
+/// Run the benchmark; `progress` sees the world every 1000 settling steps.
+pub fn run(
+    opts: &BenchOptions,
+    progress: impl FnMut(u64, &World<'_>),
+) -> Result<BenchReport, BenchError> {
     let t0 = Instant::now();
     let mut t_settle = 0.0;
     let result = with_settled(opts, progress, |world, bytes| {

@@ -69,6 +69,14 @@ struct BenchArgs {
     /// Timed steps.
     #[arg(long, default_value_t = 2_000)]
     steps: u64,
+    /// Rolling friction of every pair; 0.025 matches LAMMPS' `rolling sds` limit (lever R* = R/2
+    /// instead of EDEM's R).
+    #[arg(long, default_value_t = 0.05)]
+    rolling_friction: f64,
+    /// Print step, kinetic energy and contacts per particle to stderr every N settling steps
+    /// (a multiple of 1000).
+    #[arg(long, value_name = "N")]
+    trace_every: Option<u64>,
 }
 
 #[derive(Clone, Copy, ValueEnum, Default)]
@@ -296,10 +304,27 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
         count: a.count,
         settle_steps: a.settle_steps,
         timed_steps: a.steps,
+        rolling_friction: a.rolling_friction,
     };
+    if !(a.rolling_friction >= 0.0 && a.rolling_friction.is_finite()) {
+        return Err(BadInput(format!(
+            "--rolling-friction {} is outside [0, inf)",
+            a.rolling_friction
+        )));
+    }
     let tty = std::io::stderr().is_terminal() && !a.json;
-    let report = match bench::run(&opts, |done| {
-        if tty && done % 5000 == 0 {
+    let trace = a.trace_every.filter(|&n| n > 0);
+    let report = match bench::run(&opts, |done, w| {
+        if let Some(n) = trace {
+            if done % n == 0 {
+                eprintln!(
+                    "step {done} kinetic_energy_j {:.6e} contacts_per_particle {:.4} wall_contacts {}",
+                    w.kinetic_energy(),
+                    chufa_rigs::settled_box::contacts_per_particle(w),
+                    w.stats().wall_contacts
+                );
+            }
+        } else if tty && done % 5000 == 0 {
             eprint!("\rsettling: {done}/{} steps", opts.settle_steps);
         }
     }) {

@@ -30,6 +30,10 @@ pub struct SettledBox {
     pub particle: Particle,
     /// Settling steps (60,000 in the reference: 0.3 s).
     pub settle_steps: u64,
+    /// Rolling friction μr of every pair (0.05 in the reference). EDEM's couple uses the lever
+    /// |x_contact − x_body| = R, LAMMPS' `rolling sds` the equivalent radius R* = R/2 for equal
+    /// spheres: 0.025 here gives LAMMPS' limiting rolling torque.
+    pub rolling_friction: f64,
     done_steps: u64,
 }
 
@@ -48,6 +52,7 @@ impl SettledBox {
             count,
             particle,
             settle_steps,
+            rolling_friction: 0.05,
             done_steps: 0,
         }
     }
@@ -135,7 +140,7 @@ impl Rig for SettledBox {
     fn materials(&self) -> Result<MaterialTable, Error> {
         let mut t = MaterialTable::new();
         let m = t.add(Material::from_shear_modulus(165e6, 0.4, RHO)?)?;
-        t.set_pair(m, m, Interaction::new(0.45, 0.55, 0.05)?)?;
+        t.set_pair(m, m, Interaction::new(0.45, 0.55, self.rolling_friction)?)?;
         Ok(t)
     }
     /// The box as grid domain, skin 0.1 d.
