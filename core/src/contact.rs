@@ -194,12 +194,17 @@ tuple_model!(A 0, B 1, C 2, D 3, E 4);
 /// Opt-in hooks into the step, in the manner of rapier's `PhysicsHooks`: all methods have no-op
 /// defaults and `()` implements the trait, so a world that needs none pays nothing.
 pub trait Hooks {
+    /// Whether [`Hooks::after_forces`] does anything; `()` says no, which lets the step fuse the
+    /// force sum with the second half-kick. Leave it `true` when you implement the method.
+    const AFTER_FORCES: bool = true;
     /// Called after contact forces are summed on the bodies and before the second half-kick:
     /// add body forces here (suction, drag, a servo's feedback reads wall forces here too).
     fn after_forces(&mut self, _ctx: &mut HookContext<'_>) {}
 }
 
-impl Hooks for () {}
+impl Hooks for () {
+    const AFTER_FORCES: bool = false;
+}
 
 /// What a hook may see and change.
 pub struct HookContext<'a> {

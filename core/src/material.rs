@@ -128,6 +128,10 @@ pub struct PairParams {
     pub beta: f64,
     /// Dashpot factor −2 sqrt(5/6) β (≥ 0), so that a dashpot is `factor * sqrt(S m*)`.
     pub damping_factor: f64,
+    /// √(2 E*), so that √(Sn m*) = √(2E*) √(a m*) with a = √(R* δ) needs one root per contact.
+    pub sqrt_2e_star: f64,
+    /// √(8 G*), likewise for St.
+    pub sqrt_8g_star: f64,
     /// Static friction μs.
     pub static_friction: f64,
     /// Rolling friction μr.
@@ -151,6 +155,8 @@ impl PairParams {
             restitution: inter.restitution,
             beta,
             damping_factor: -2.0 * libm::sqrt(5.0 / 6.0) * beta,
+            sqrt_2e_star: libm::sqrt(2.0 * e_star),
+            sqrt_8g_star: libm::sqrt(8.0 * g_star),
             static_friction: inter.static_friction,
             rolling_friction: inter.rolling_friction,
         }
@@ -184,6 +190,8 @@ impl MaterialTable {
                 restitution: 1.0,
                 beta: 0.0,
                 damping_factor: 0.0,
+                sqrt_2e_star: 0.0,
+                sqrt_8g_star: 0.0,
                 static_friction: 0.0,
                 rolling_friction: 0.0,
             }; MAX_MATERIALS]; MAX_MATERIALS],

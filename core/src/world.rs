@@ -684,31 +684,47 @@ impl<'a> World<'a> {
         let g = self.config.gravity;
         let range = model.capabilities().range;
 
-        // 1. Half-kick and drift.
-        for b in &mut self.buf.bodies[..self.n_bodies] {
-            match b.kind {
-                BodyKind::Dynamic => {
-                    b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
-                    b.angular_momentum += b.torque * (0.5 * dt);
-                    b.position += b.velocity * dt;
-                    if b.is_isotropic() {
-                        b.angular_velocity = b.angular_momentum / b.inertia.x;
-                        if b.sphere_count > 1 {
+        // 1. Half-kick, drift, and the body's sphere positions (one pass over bodies).
+        let mut max_disp2: f64 = 0.0;
+        {
+            let spheres = &mut self.buf.spheres[..self.n_spheres];
+            let aux = &mut self.buf.aux[..self.n_spheres];
+            for b in &mut self.buf.bodies[..self.n_bodies] {
+                match b.kind {
+                    BodyKind::Dynamic => {
+                        b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
+                        b.angular_momentum += b.torque * (0.5 * dt);
+                        b.position += b.velocity * dt;
+                        if b.is_isotropic() {
+                            b.angular_velocity = b.angular_momentum / b.inertia.x;
+                            if b.sphere_count > 1 {
+                                b.orientation =
+                                    (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                            }
+                        } else {
+                            b.orientation =
+                                rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
+                            b.angular_velocity = b.omega_from_momentum();
+                        }
+                    }
+                    BodyKind::Kinematic => {
+                        b.position += b.velocity * dt;
+                        if b.angular_velocity != DVec3::ZERO {
                             b.orientation =
                                 (cayley(b.angular_velocity * dt) * b.orientation).normalize();
                         }
-                    } else {
-                        b.orientation =
-                            rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
-                        b.angular_velocity = b.omega_from_momentum();
                     }
                 }
-                BodyKind::Kinematic => {
-                    b.position += b.velocity * dt;
-                    if b.angular_velocity != DVec3::ZERO {
-                        b.orientation =
-                            (cayley(b.angular_velocity * dt) * b.orientation).normalize();
-                    }
+                let range = b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize;
+                for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
+                    a.force = DVec3::ZERO;
+                    a.torque = DVec3::ZERO;
+                    s.position = if b.sphere_count == 1 {
+                        b.position + s.offset
+                    } else {
+                        b.position + b.orientation * s.offset
+                    };
+                    max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
                 }
             }
         }
@@ -718,21 +734,7 @@ impl<'a> World<'a> {
             wall_moved = wall_moved.max(w.moved);
         }
 
-        // 2. Sphere positions and the rebuild test.
-        let mut max_disp2: f64 = 0.0;
-        {
-            let bodies = &self.buf.bodies[..self.n_bodies];
-            let aux = &self.buf.aux[..self.n_spheres];
-            for (s, a) in self.buf.spheres[..self.n_spheres].iter_mut().zip(aux) {
-                let b = &bodies[s.body as usize];
-                s.position = if b.sphere_count == 1 {
-                    b.position + s.offset
-                } else {
-                    b.position + b.orientation * s.offset
-                };
-                max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
-            }
-        }
+        // 2. Rebuild the pair list when anything may have come within reach unlisted.
         let half_skin = 0.5 * self.config.skin;
         if self.needs_build
             || range != self.built_range
@@ -746,11 +748,11 @@ impl<'a> World<'a> {
         // 3. Pair forces.
         let overlap_error = self.evaluate_pairs(model, range);
 
-        // 4. Sum per body in canonical order; wall reactions.
-        self.reduce();
-
-        // 5. Hooks, second half-kick.
-        {
+        // 4. Sum per body in canonical order; wall reactions. 5. Hooks, second half-kick.
+        // Without hooks the sum and the kick share one pass over the bodies.
+        self.wall_reactions();
+        if H::AFTER_FORCES {
+            self.sum_body_forces();
             let mut ctx = HookContext {
                 time: self.time,
                 step: self.steps,
@@ -760,8 +762,12 @@ impl<'a> World<'a> {
             };
             hooks.after_forces(&mut ctx);
         }
+        let aux = &self.buf.aux[..self.n_spheres];
         let mut bad = None;
         for (k, b) in self.buf.bodies[..self.n_bodies].iter_mut().enumerate() {
+            if !H::AFTER_FORCES {
+                sum_spheres(b, aux);
+            }
             if b.kind == BodyKind::Dynamic {
                 b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angular_momentum += b.torque * (0.5 * dt);
@@ -793,11 +799,8 @@ impl<'a> World<'a> {
         let bodies = &self.buf.bodies[..self.n_bodies];
         let spheres = &self.buf.spheres[..self.n_spheres];
         let mats = &self.materials;
+        // Accumulators were zeroed with the position update.
         let aux = &mut self.buf.aux[..self.n_spheres];
-        for a in aux.iter_mut() {
-            a.force = DVec3::ZERO;
-            a.torque = DVec3::ZERO;
-        }
         let mut contacts = 0usize;
         let mut worst: f64 = 0.0;
         let mut err = None;
@@ -819,10 +822,11 @@ impl<'a> World<'a> {
                 continue;
             }
             let dist = libm::sqrt(d2);
-            let n = d / dist;
+            let n = d * (1.0 / dist);
             let overlap = rsum - dist;
-            let frac = overlap / si.radius.min(sj.radius);
-            if frac > worst {
+            let rmin = si.radius.min(sj.radius);
+            if overlap > worst * rmin {
+                let frac = overlap / rmin;
                 worst = frac;
                 if frac > guard && err.is_none() {
                     err = Some(StepError::Overlap {
@@ -922,8 +926,8 @@ impl<'a> World<'a> {
             };
             let n = prox.normal;
             let overlap = s.radius - prox.distance;
-            let frac = overlap / s.radius;
-            if frac > worst {
+            if overlap > worst * s.radius {
+                let frac = overlap / s.radius;
                 worst = frac;
                 if frac > guard && err.is_none() {
                     err = Some(StepError::Overlap {
@@ -996,19 +1000,15 @@ impl<'a> World<'a> {
         err
     }
 
-    fn reduce(&mut self) {
-        let wps = &self.buf.wall_pairs[..self.n_wall_pairs];
+    fn sum_body_forces(&mut self) {
         let aux = &self.buf.aux[..self.n_spheres];
         for b in &mut self.buf.bodies[..self.n_bodies] {
-            let mut f = DVec3::ZERO;
-            let mut t = DVec3::ZERO;
-            for a in &aux[b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize] {
-                f += a.force;
-                t += a.torque;
-            }
-            b.force = f;
-            b.torque = t;
+            sum_spheres(b, aux);
         }
+    }
+
+    fn wall_reactions(&mut self) {
+        let wps = &self.buf.wall_pairs[..self.n_wall_pairs];
         for w in &mut self.walls {
             w.force = DVec3::ZERO;
             w.torque = DVec3::ZERO;
@@ -1195,6 +1195,19 @@ impl<'a> World<'a> {
         self.stats.rebuilds += 1;
         Ok(())
     }
+}
+
+/// A body's force and torque: its spheres' accumulators summed in sphere order.
+#[inline(always)]
+fn sum_spheres(b: &mut Body, aux: &[SphereAux]) {
+    let mut f = DVec3::ZERO;
+    let mut t = DVec3::ZERO;
+    for a in &aux[b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize] {
+        f += a.force;
+        t += a.torque;
+    }
+    b.force = f;
+    b.torque = t;
 }
 
 /// Keep history vectors in the current tangent plane, preserving their magnitude (the contact

@@ -57,8 +57,8 @@ impl ContactModel for HertzMindlin {
         // √(S m*) for both springs from one root: √(2E* a m*) and √(8G* a m*).
         let root = libm::sqrt(a * g.eff_mass);
         let c = p.damping_factor * root;
-        let cn = c * libm::sqrt(2.0 * p.e_star);
-        let ct = c * libm::sqrt(8.0 * p.g_star);
+        let cn = c * p.sqrt_2e_star;
+        let ct = c * p.sqrt_8g_star;
         let fn_elastic = 2.0 / 3.0 * sn * delta;
         out.normal += fn_elastic - cn * vn;
         out.pressure += fn_elastic;
