@@ -22,7 +22,7 @@ fn settled_box(c: &mut Criterion) {
         };
         with_settled(
             &opts,
-            |_| {},
+            |_, _| {},
             |world, _| {
                 g.throughput(Throughput::Elements(world.bodies().len() as u64));
                 let model = PaperModel::default();
