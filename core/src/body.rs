@@ -240,6 +240,11 @@ pub struct Body {
     pub mass: f64,
     /// Smallest principal moment, used to cap stopping torques.
     pub min_inertia: f64,
+    /// |ω|, rad/s, kept with the angular velocity (contacts need it; one root per body, not per
+    /// contact).
+    pub angular_speed: f64,
+    /// One sphere at the centre of mass: positions and lever arms skip the rotation.
+    pub centred_sphere: bool,
     /// Orientation, body → world.
     pub orientation: DQuat,
     /// Angular momentum about the centre of mass, world frame, kg m²/s.
@@ -270,6 +275,8 @@ impl Body {
         inv_mass: 0.0,
         inertia: DVec3::ZERO,
         min_inertia: 0.0,
+        angular_speed: 0.0,
+        centred_sphere: false,
         force: DVec3::ZERO,
         torque: DVec3::ZERO,
         first_sphere: 0,

@@ -48,6 +48,16 @@ pub struct ContactGeometry {
     pub lever_i: DVec3,
     /// Contact point minus the centre of mass of body `j` (zero for a wall), m.
     pub lever_j: DVec3,
+    /// |lever_i|, m (exact r − δ/2 for a sphere at its body's centre, no root).
+    pub lever_length_i: f64,
+    /// |lever_j|, m (0 for a wall).
+    pub lever_length_j: f64,
+    /// |ω_i|, rad/s.
+    pub angular_speed_i: f64,
+    /// |ω_j|, rad/s.
+    pub angular_speed_j: f64,
+    /// 1 / dt, 1/s.
+    pub inv_dt: f64,
     /// Velocity of `i` minus velocity of `j` at the contact point, m/s.
     pub rel_velocity: DVec3,
     /// Angular velocity of body `i`, rad/s.
@@ -84,6 +94,11 @@ impl Default for ContactGeometry {
             point: DVec3::ZERO,
             lever_i: DVec3::ZERO,
             lever_j: DVec3::ZERO,
+            lever_length_i: 0.0,
+            lever_length_j: 0.0,
+            angular_speed_i: 0.0,
+            angular_speed_j: 0.0,
+            inv_dt: 1e6,
             rel_velocity: DVec3::ZERO,
             omega_i: DVec3::ZERO,
             omega_j: DVec3::ZERO,

@@ -102,7 +102,9 @@ impl Sphere {
     };
 }
 
-/// A listed sphere–sphere pair (`i < j`) with its history and last force.
+/// A listed sphere–sphere pair (`i < j`) with its history. (Forces are scattered to the spheres
+/// in the step and not stored per pair: the pair list is streamed every step, so its size is
+/// memory traffic.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pair {
@@ -114,8 +116,6 @@ pub struct Pair {
     pub active: bool,
     /// Contact history.
     pub history: History,
-    /// Force on sphere `i` (opposite on `j`), N.
-    pub force: DVec3,
 }
 
 impl Pair {
@@ -129,7 +129,6 @@ impl Pair {
             rolling: DVec3::ZERO,
             extra: [0.0; 2],
         },
-        force: DVec3::ZERO,
     };
 }
 
@@ -468,6 +467,8 @@ impl<'a> World<'a> {
             },
             inertia: desc.inertia,
             min_inertia: desc.inertia.min_element(),
+            angular_speed: desc.angular_velocity.length(),
+            centred_sphere: spheres.len() == 1 && spheres[0].offset == DVec3::ZERO,
             force: DVec3::ZERO,
             torque: DVec3::ZERO,
             first_sphere: self.n_spheres as u32,
@@ -715,12 +716,13 @@ impl<'a> World<'a> {
                         }
                     }
                 }
+                b.angular_speed = b.angular_velocity.length();
                 let range = b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize;
                 for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
                     a.force = DVec3::ZERO;
                     a.torque = DVec3::ZERO;
-                    s.position = if b.sphere_count == 1 {
-                        b.position + s.offset
+                    s.position = if b.centred_sphere {
+                        b.position
                     } else {
                         b.position + b.orientation * s.offset
                     };
@@ -795,6 +797,7 @@ impl<'a> World<'a> {
 
     fn evaluate_pairs<M: ContactModel>(&mut self, model: &M, range: f64) -> Option<StepError> {
         let dt = self.config.dt;
+        let inv_dt = 1.0 / dt;
         let guard = self.config.max_overlap_fraction;
         let bodies = &self.buf.bodies[..self.n_bodies];
         let spheres = &self.buf.spheres[..self.n_spheres];
@@ -844,7 +847,19 @@ impl<'a> World<'a> {
             let lever_j = point - bj.position;
             let rel = (bi.velocity + bi.angular_velocity.cross(lever_i))
                 - (bj.velocity + bj.angular_velocity.cross(lever_j));
+            let lever_length = |b: &Body, r: f64, lever: DVec3| {
+                if b.centred_sphere {
+                    r - 0.5 * overlap
+                } else {
+                    lever.length()
+                }
+            };
             let geom = ContactGeometry {
+                lever_length_i: lever_length(bi, si.radius, lever_i),
+                lever_length_j: lever_length(bj, sj.radius, lever_j),
+                angular_speed_i: bi.angular_speed,
+                angular_speed_j: bj.angular_speed,
+                inv_dt,
                 normal: n,
                 overlap,
                 radius_i: si.radius,
@@ -891,7 +906,6 @@ impl<'a> World<'a> {
                 &mut out,
             );
             let f = n * out.normal + out.tangential;
-            p.force = f;
             p.active = true;
             // Scatter in list order (i ascending, then j): each sphere receives the pairs where it
             // is `j` (by i), then those where it is `i` (by j), an order fixed by the active
@@ -943,6 +957,15 @@ impl<'a> World<'a> {
             let lever_i = point - b.position;
             let rel = b.velocity + b.angular_velocity.cross(lever_i) - w.velocity_at(point);
             let geom = ContactGeometry {
+                lever_length_i: if b.centred_sphere {
+                    s.radius - 0.5 * overlap
+                } else {
+                    lever_i.length()
+                },
+                lever_length_j: 0.0,
+                angular_speed_i: b.angular_speed,
+                angular_speed_j: w.angular_velocity.length(),
+                inv_dt,
                 normal: n,
                 overlap,
                 radius_i: s.radius,

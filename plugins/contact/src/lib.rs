@@ -92,14 +92,19 @@ pub struct ConstantTorque;
 
 impl ConstantTorque {
     #[inline(always)]
-    fn couple(mu_fn: f64, lever: DVec3, omega: DVec3, inertia: f64, dt: f64) -> DVec3 {
-        let w2 = omega.length_squared();
-        if w2 == 0.0 {
+    fn couple(
+        mu_fn: f64,
+        lever: f64,
+        omega: DVec3,
+        speed: f64,
+        inertia: f64,
+        inv_dt: f64,
+    ) -> DVec3 {
+        if speed == 0.0 {
             return DVec3::ZERO;
         }
-        let w = libm::sqrt(w2);
-        let tau = (mu_fn * libm::sqrt(lever.length_squared())).min(inertia * w / dt);
-        -omega * (tau / w)
+        let tau = (mu_fn * lever).min(inertia * speed * inv_dt);
+        -omega * (tau / speed)
     }
 }
 
@@ -114,9 +119,23 @@ impl ContactModel for ConstantTorque {
             return;
         }
         let mu_fn = p.rolling_friction * out.pressure;
-        out.torque_i += Self::couple(mu_fn, g.lever_i, g.omega_i, g.inertia_i, g.dt);
+        out.torque_i += Self::couple(
+            mu_fn,
+            g.lever_length_i,
+            g.omega_i,
+            g.angular_speed_i,
+            g.inertia_i,
+            g.inv_dt,
+        );
         if !g.wall {
-            out.torque_j += Self::couple(mu_fn, g.lever_j, g.omega_j, g.inertia_j, g.dt);
+            out.torque_j += Self::couple(
+                mu_fn,
+                g.lever_length_j,
+                g.omega_j,
+                g.angular_speed_j,
+                g.inertia_j,
+                g.inv_dt,
+            );
         }
     }
 }
