@@ -77,9 +77,6 @@ pub struct BenchReport {
     pub bytes_per_body: usize,
 }
 
-/// Steps the clump packing settles into contact after replacing the settled spheres (20 ms).
-pub const CLUMP_SETTLE_STEPS: u64 = 4_000;
-
 fn new_world<'a>(storage: &'a mut HeapStorage, rig: &SettledBox) -> Result<World<'a>, BenchError> {
     let mats = rig.materials().map_err(BenchError::Setup)?;
     World::new(storage.buffers(), rig.config(), mats).map_err(BenchError::Setup)
@@ -107,15 +104,13 @@ fn settle(
 }
 
 /// Settle the reference packing and hand the settled world to `f`, with the bytes of storage it
-/// uses. For clumps, the settled spheres are replaced by [`Particle::Clump9`] clumps at the same
-/// positions (at rest), which then settle into contact for [`CLUMP_SETTLE_STEPS`]: "the same
-/// packing made of 9-sphere clumps".
+/// uses. Clumps start from the same lattice and settle for the same number of steps as spheres.
 pub fn with_settled<T>(
     opts: &BenchOptions,
     mut progress: impl FnMut(u64, &World<'_>),
     f: impl FnOnce(&mut World<'_>, usize) -> T,
 ) -> Result<T, BenchError> {
-    let mut rig = SettledBox::new(opts.count, Particle::Sphere, opts.settle_steps);
+    let mut rig = SettledBox::new(opts.count, opts.particle, opts.settle_steps);
     rig.rolling_friction = opts.rolling_friction;
     let (b, s) = rig.capacity();
     let cap = Capacity::for_particles(b, s);
@@ -123,20 +118,7 @@ pub fn with_settled<T>(
     let mut world = new_world(&mut storage, &rig)?;
     rig.setup(&mut world).map_err(BenchError::Setup)?;
     settle(&mut rig, &mut world, opts.settle_steps, &mut progress)?;
-    if opts.particle == Particle::Sphere {
-        return Ok(f(&mut world, cap.bytes()));
-    }
-    let mut crig = SettledBox::new(opts.count, Particle::Clump9, CLUMP_SETTLE_STEPS);
-    crig.rolling_friction = opts.rolling_friction;
-    let (cb, cs) = crig.capacity();
-    let ccap = Capacity::for_particles(cb, cs);
-    let mut cstorage = HeapStorage::new(ccap);
-    let mut cworld = new_world(&mut cstorage, &crig)?;
-    let positions: Vec<_> = world.bodies().iter().map(|b| b.position).collect();
-    crig.setup_at(&mut cworld, &positions)
-        .map_err(BenchError::Setup)?;
-    settle(&mut crig, &mut cworld, CLUMP_SETTLE_STEPS, &mut progress)?;
-    Ok(f(&mut cworld, ccap.bytes()))
+    Ok(f(&mut world, cap.bytes()))
 }
 
 /// Run the benchmark; `progress` sees the world every 1000 settling steps.

@@ -5,9 +5,10 @@
 use chufa::bench::{self, BenchOptions};
 use chufa::{Outcome, execute};
 use chufa_contact::PaperModel;
-use chufa_contact::materials::{self, Variety};
+use chufa_contact::materials;
 use chufa_core::Clump;
 use chufa_rigs::{FreeFall, Particle};
+use chufa_seeds::{Surface, Variety};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::{Value, json};
 use std::io::IsTerminal;
@@ -87,12 +88,12 @@ enum VarietyArg {
     Jinong3,
 }
 
-impl From<VarietyArg> for Variety {
-    fn from(v: VarietyArg) -> Variety {
-        match v {
-            VarietyArg::Jinong1 => Variety::Jinong1,
-            VarietyArg::Jinong2 => Variety::Jinong2,
-            VarietyArg::Jinong3 => Variety::Jinong3,
+impl VarietyArg {
+    fn variety(self) -> &'static dyn Variety {
+        match self {
+            VarietyArg::Jinong1 => &chufa_seeds::Jinong1,
+            VarietyArg::Jinong2 => &chufa_seeds::Jinong2,
+            VarietyArg::Jinong3 => &chufa_seeds::Jinong3,
         }
     }
 }
@@ -120,32 +121,15 @@ fn main() -> ExitCode {
     }
 }
 
-/// Mean dimensions (Table 2), mm: length, width, thickness.
-fn mean_dimensions_mm(v: Variety) -> [f64; 3] {
-    match v {
-        Variety::Jinong1 => [9.63, 9.11, 7.94],
-        Variety::Jinong2 => [8.02, 13.70, 5.80],
-        Variety::Jinong3 => [11.86, 11.45, 9.49],
-    }
-}
-
-fn variety_name(v: Variety) -> &'static str {
-    match v {
-        Variety::Jinong1 => "Jinong 1",
-        Variety::Jinong2 => "Jinong 2",
-        Variety::Jinong3 => "Jinong 3",
-    }
-}
-
-fn plate_from(name: &str) -> Result<u8, BadInput> {
-    match name {
-        "steel" => Ok(materials::STEEL),
-        "pmma" => Ok(materials::PMMA),
-        "copper" => Ok(materials::COPPER),
-        _ => Err(BadInput(format!(
-            "plate = {name:?} is not a plate material (valid: steel, pmma, copper)"
-        ))),
-    }
+fn plate_from(name: &str) -> Result<Surface, BadInput> {
+    Surface::ALL
+        .into_iter()
+        .find(|s| s.key() == name)
+        .ok_or_else(|| {
+            BadInput(format!(
+                "plate = {name:?} is not a plate material (valid: steel, pmma, copper)"
+            ))
+        })
 }
 
 fn parse_f64(key: &str, v: &str) -> Result<f64, BadInput> {
@@ -162,7 +146,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "unknown rig {rig:?} (valid: free-fall; `chufa bench` runs the settled box)"
         )));
     }
-    let variety: Variety = a.variety.into();
+    let variety = a.variety.variety();
     let (mut height, mut plate_name) = (100.0, "steel".to_string());
     for kv in &a.set {
         let (k, v) = kv
@@ -179,17 +163,14 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         }
     }
     let plate = plate_from(&plate_name)?;
-    // Until the seed shape builders land, the seed is the sphere of its mean dimensions' volume.
-    let [l, w, t] = mean_dimensions_mm(variety);
-    let d_eq = (l * w * t).cbrt() * 1e-3;
-    let seed: Clump = Clump::sphere(
-        0.5 * d_eq,
-        materials::seed_density(variety),
-        materials::SEED,
-    );
+    // The seed is the sphere of its mean dimensions' volume: the experiment measures the
+    // restitution of the contact, and a clump's spin after impact would mix in its shape.
+    let dims = variety.dimensions();
+    let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
+    let seed: Clump = Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED);
     let mut ff =
         FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
-    let input_e = materials::seed_surface_restitution(variety, plate).unwrap_or(f64::NAN);
+    let input_e = variety.surface_restitution(plate);
     let out = match execute(&mut ff, &PaperModel::default(), |_, _| true) {
         Ok(o) => o,
         Err(chufa::RunError::Setup(e)) => return Err(BadInput(e.to_string())),
@@ -209,7 +190,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         let j = run_json(
             &out,
             &[
-                ("variety", json!(variety_name(variety)), ""),
+                ("variety", json!(variety.name()), ""),
                 ("plate", json!(plate_name), ""),
                 ("drop_height_mm", json!(height), "mm"),
                 ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
@@ -223,7 +204,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     } else {
         println!(
             "free-fall: {} seed (sphere of the mean-dimension volume, d = {:.2} mm) dropped {} mm on {}",
-            variety_name(variety),
+            variety.name(),
             d_eq * 1e3,
             height,
             plate_name

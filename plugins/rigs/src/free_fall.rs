@@ -1,12 +1,12 @@
 //! The free-fall restitution test (paper Section 3, Figure 9a, eq. 6): a seed released from
 //! `drop_height_mm` above a plate; the rebound height h of its lowest point gives e = √(h/H).
 
-use chufa_contact::materials::{self, ParameterSet, Variety};
 use chufa_core::glam::DVec3;
 use chufa_core::{
     BodyDesc, Clump, Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, World,
     WorldConfig,
 };
+use chufa_seeds::{ParameterSet, Surface, Variety, material_table};
 
 /// Phases of the drop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,12 +18,12 @@ enum Phase {
 }
 
 /// A single seed dropped on a plate.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct FreeFall {
     /// Variety (material and measured pair values).
-    pub variety: Variety,
-    /// Plate material index: [`materials::PMMA`], [`materials::STEEL`] or [`materials::COPPER`].
-    pub plate: u8,
+    pub variety: &'static dyn Variety,
+    /// Plate material.
+    pub plate: Surface,
     /// Release height of the lowest point above the plate, mm.
     pub drop_height_mm: f64,
     /// The seed particle.
@@ -57,8 +57,8 @@ const OUTPUTS: &[OutputSpec] = &[
 impl FreeFall {
     /// A drop of `seed` of `variety` on `plate` from `drop_height_mm`, with time step `dt`.
     pub fn new(
-        variety: Variety,
-        plate: u8,
+        variety: &'static dyn Variety,
+        plate: Surface,
         drop_height_mm: f64,
         seed: Clump,
         dt: f64,
@@ -68,13 +68,6 @@ impl FreeFall {
                 field: "drop_height_mm",
                 value: drop_height_mm,
                 range: "(0, 5000] mm",
-            });
-        }
-        if materials::seed_surface_restitution(variety, plate).is_none() {
-            return Err(ParamError {
-                field: "plate",
-                value: plate as f64,
-                range: "pmma, steel or copper",
             });
         }
         Ok(FreeFall {
@@ -108,7 +101,7 @@ impl Rig for FreeFall {
     }
     /// The measured material table of the variety (free fall reproduces its own experiment).
     fn materials(&self) -> Result<MaterialTable, Error> {
-        materials::table(self.variety, ParameterSet::Measured)
+        material_table(self.variety, ParameterSet::Measured)
     }
     fn config(&self) -> WorldConfig {
         let h = self.drop_height_mm * 1e-3;
@@ -130,7 +123,7 @@ impl Rig for FreeFall {
         let h = self.drop_height_mm * 1e-3;
         let pos = DVec3::new(0.0, 0.0, h - self.lowest_offset);
         world.add_body(BodyDesc::at_rest(self.seed.view(), pos), &self.seed.spheres)?;
-        world.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, self.plate))?;
+        world.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, self.plate.material()))?;
         self.phase = Phase::Fall;
         Ok(())
     }

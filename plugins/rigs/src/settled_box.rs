@@ -81,16 +81,6 @@ impl SettledBox {
         )
     }
 
-    /// Populate the world with particles at given positions (at rest) instead of the lattice,
-    /// plus the box: used to turn a settled sphere packing into a clump packing.
-    pub fn setup_at(&mut self, world: &mut World<'_>, positions: &[DVec3]) -> Result<(), Error> {
-        let c = self.clump()?;
-        for &p in positions.iter().take(self.count) {
-            world.add_body(BodyDesc::at_rest(c.view(), p), &c.spheres)?;
-        }
-        self.add_box(world)
-    }
-
     fn add_box(&mut self, world: &mut World<'_>) -> Result<(), Error> {
         for k in 0..3 {
             let mut n = DVec3::ZERO;

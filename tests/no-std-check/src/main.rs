@@ -8,6 +8,7 @@
 use chufa_contact as _;
 use chufa_core as _;
 use chufa_rigs as _;
+use chufa_seeds as _;
 
 use chufa_contact::PaperModel;
 use chufa_core::glam::DVec3;
@@ -43,5 +44,9 @@ pub extern "C" fn chufa_embedded_step() -> f64 {
             return -1.0;
         }
     }
-    world.bodies()[0].position.z
+    // A seed model built without std or heap: Jinong 1, the paper's 9-sphere filling.
+    let size = chufa_seeds::SeedSize { length_mm: 9.63, width_mm: 9.11, thickness_mm: 7.94 };
+    let Ok(shape) = chufa_seeds::SeedShape::new(&chufa_seeds::Jinong1, &size) else { return -1.0 };
+    let Ok(spheres) = chufa_seeds::Filling::JINONG1.spheres(&shape, 9, 0) else { return -1.0 };
+    world.bodies()[0].position.z + spheres.len() as f64
 }
