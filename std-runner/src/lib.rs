@@ -5,6 +5,8 @@
 
 pub mod bench;
 pub mod execute;
+pub mod files;
+pub mod seeds_cli;
 pub mod storage;
 
 pub use execute::{Outcome, RunError, execute};

@@ -3,7 +3,8 @@
 //! Exit codes: 0 done, 2 bad input, 3 simulation failure.
 
 use chufa::bench::{self, BenchOptions};
-use chufa::{Outcome, execute};
+use chufa::seeds_cli::{self, Builder};
+use chufa::{Outcome, execute, files};
 use chufa_contact::PaperModel;
 use chufa_contact::materials;
 use chufa_core::Clump;
@@ -33,6 +34,85 @@ enum Command {
     Rigs,
     /// The settled-box reference benchmark (the LAMMPS peer problem): settle, then time.
     Bench(BenchArgs),
+    /// List the seed varieties and their data.
+    Varieties {
+        /// Print one JSON array.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Build a multi-sphere model of a variety's mean seed.
+    Shape(ShapeArgs),
+    /// Draw a size population and summarise it.
+    Population(PopulationArgs),
+}
+
+#[derive(Parser)]
+struct ShapeArgs {
+    /// Seed variety.
+    #[arg(long, value_enum)]
+    variety: VarietyArg,
+    /// Number of spheres.
+    #[arg(long)]
+    spheres: usize,
+    /// Sphere placement: the paper's filling method or the greedy filling (any count 1..=16).
+    #[arg(long, value_enum, default_value_t = BuilderArg::Paper)]
+    builder: BuilderArg,
+    /// Mass properties: the analytic ellipsoid (the paper's intent) or the union of spheres.
+    #[arg(long, value_enum, default_value_t = MassArg::Ellipsoid)]
+    mass: MassArg,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write three orthographic views with the ellipsoid outline to this SVG file.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<std::path::PathBuf>,
+}
+
+#[derive(Parser)]
+struct PopulationArgs {
+    /// Seed variety.
+    #[arg(long, value_enum)]
+    variety: VarietyArg,
+    /// Number of seeds to draw.
+    #[arg(long, default_value_t = 10_000)]
+    count: u64,
+    /// How length and thickness follow from the width.
+    #[arg(long, value_enum, default_value_t = GeneratorArg::Measured)]
+    generator: GeneratorArg,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Seed mass: ellipsoid of the dimensions, or matched to the measured thousand-seed weight.
+    #[arg(long, value_enum, default_value_t = MassModelArg::Ellipsoid)]
+    mass_model: MassModelArg,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BuilderArg {
+    Paper,
+    Greedy,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MassArg {
+    Ellipsoid,
+    Union,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum GeneratorArg {
+    Relations,
+    Measured,
+    Volume,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MassModelArg {
+    Ellipsoid,
+    Matched,
 }
 
 #[derive(Parser, Default)]
@@ -111,6 +191,20 @@ fn main() -> ExitCode {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Bench(a)) => bench_cmd(a),
+        Some(Command::Varieties { json }) => {
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&seeds_cli::varieties_json())
+                        .expect("serialisable")
+                );
+            } else {
+                seeds_cli::print_varieties();
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Shape(a)) => shape_cmd(a),
+        Some(Command::Population(a)) => population_cmd(a),
     };
     match result {
         Ok(code) => code,
@@ -347,6 +441,65 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             report.bytes_per_pair,
             report.bytes_per_body
         );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn shape_cmd(a: ShapeArgs) -> Result<ExitCode, BadInput> {
+    let v = a.variety.variety();
+    let builder = match a.builder {
+        BuilderArg::Paper => Builder::Paper,
+        BuilderArg::Greedy => Builder::Greedy,
+    };
+    let mass = match a.mass {
+        MassArg::Ellipsoid => chufa_seeds::MassMode::Ellipsoid,
+        MassArg::Union => chufa_seeds::MassMode::Union,
+    };
+    let r = seeds_cli::build_shape(v, a.spheres, builder, mass).map_err(BadInput)?;
+    if let Some(path) = &a.svg {
+        files::write_atomic(path, seeds_cli::shape_svg(v, &r).as_bytes())
+            .map_err(|e| BadInput(format!("--svg {}: {e}", path.display())))?;
+    }
+    if a.json {
+        let j = seeds_cli::shape_json(v, &r, builder, mass);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("serialisable")
+        );
+    } else {
+        seeds_cli::print_shape(v, &r);
+        if let Some(path) = &a.svg {
+            println!("  views written to {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn population_cmd(a: PopulationArgs) -> Result<ExitCode, BadInput> {
+    if a.count == 0 || a.count > 100_000_000 {
+        return Err(BadInput(format!(
+            "--count {} is outside 1..=100000000",
+            a.count
+        )));
+    }
+    let v = a.variety.variety();
+    let generator = match a.generator {
+        GeneratorArg::Relations => chufa_seeds::Generator::Relations,
+        GeneratorArg::Measured => chufa_seeds::Generator::Measured,
+        GeneratorArg::Volume => chufa_seeds::Generator::Volume,
+    };
+    let mass = match a.mass_model {
+        MassModelArg::Ellipsoid => chufa_seeds::MassModel::Ellipsoid,
+        MassModelArg::Matched => chufa_seeds::MassModel::MatchMeasured,
+    };
+    let j = seeds_cli::population_json(v, generator, mass, a.count, a.seed).map_err(BadInput)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("serialisable")
+        );
+    } else {
+        seeds_cli::print_population(v, &j);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -71,3 +71,133 @@ fn bench_json_keys() {
     }
     assert_eq!(j["threads"], 1);
 }
+
+#[test]
+fn shape_json_interface_and_svg() {
+    let svg = std::env::temp_dir().join(format!("chufa-shape-{}.svg", std::process::id()));
+    let out = chufa()
+        .args([
+            "shape",
+            "--variety",
+            "jinong1",
+            "--spheres",
+            "7",
+            "--json",
+            "--svg",
+        ])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let spheres = j["spheres"].as_array().unwrap();
+    assert_eq!(spheres.len(), 7);
+    for k in ["x_mm", "y_mm", "z_mm", "radius_mm"] {
+        assert!(spheres[0][k].is_number(), "sphere key {k}");
+    }
+    // Analytic ellipsoid of the mean Jinong 1 seed: 364.7 mm³, 0.4887 g (hand calculation in
+    // tests/tests/seeds.rs).
+    assert!((j["volume_mm3"].as_f64().unwrap() - 364.73).abs() < 0.05);
+    assert!((j["mass_g"].as_f64().unwrap() - 0.48874).abs() < 1e-4);
+    assert_eq!(j["principal_inertia_kg_m2"].as_array().unwrap().len(), 3);
+    let iou = j["iou"].as_f64().unwrap();
+    assert!(iou > 0.5 && iou < 1.0);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.starts_with("<svg")
+            && text.contains("<ellipse")
+            && text.trim_end().ends_with("</svg>")
+    );
+    let _ = std::fs::remove_file(&svg);
+}
+
+#[test]
+fn population_json_interface() {
+    let out = chufa()
+        .args([
+            "population",
+            "--variety",
+            "jinong3",
+            "--count",
+            "2000",
+            "--generator",
+            "relations",
+            "--seed",
+            "7",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in ["length", "width", "thickness"] {
+        assert!(j["mean_mm"][k].as_f64().unwrap() > 0.0);
+        assert!(j["sd_mm"][k].as_f64().unwrap() > 0.0);
+    }
+    assert!(j["thousand_seed_weight_g"].as_f64().unwrap() > 0.0);
+    assert!(j["rejected"].as_u64().is_some());
+    // Same seed, same numbers.
+    let again = chufa()
+        .args([
+            "population",
+            "--variety",
+            "jinong3",
+            "--count",
+            "2000",
+            "--generator",
+            "relations",
+            "--seed",
+            "7",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn seed_commands_reject_bad_input_with_the_valid_choices() {
+    for (args, needle) in [
+        (
+            vec!["shape", "--variety", "maize", "--spheres", "7"],
+            "jinong1",
+        ),
+        (
+            vec!["shape", "--variety", "jinong2", "--spheres", "7"],
+            "valid: 9, 11, 13",
+        ),
+        (
+            vec![
+                "shape",
+                "--variety",
+                "jinong1",
+                "--spheres",
+                "17",
+                "--builder",
+                "greedy",
+            ],
+            "1..=16",
+        ),
+        (
+            vec!["population", "--variety", "jinong1", "--count", "0"],
+            "--count",
+        ),
+        (
+            vec!["population", "--variety", "jinong1", "--generator", "magic"],
+            "measured",
+        ),
+    ] {
+        let out = chufa().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
