@@ -1,8 +1,10 @@
 //! One time step of the settled reference box (the LAMMPS peer problem): 10,000 spheres, and the
-//! same packing made of 9-sphere clumps. Settling takes a minute or two before measuring starts.
-//! Throughput is reported per particle (criterion "elements" = particles per step).
+//! same lattice of 9-sphere clumps, on 1 and 2 threads. Settling (60,000 steps, on 2 threads)
+//! takes one to two minutes per particle kind before measuring starts. Throughput is reported per
+//! particle (criterion "elements" = particles per step).
 
 use chufa::bench::{BenchOptions, with_settled};
+use chufa::parallel::Threads;
 use chufa_contact::PaperModel;
 use chufa_rigs::Particle;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -14,6 +16,7 @@ fn settled_box(c: &mut Criterion) {
     for particle in [Particle::Sphere, Particle::Clump9] {
         let opts = BenchOptions {
             particle,
+            threads: 2,
             ..BenchOptions::default()
         };
         let name = match particle {
@@ -23,12 +26,17 @@ fn settled_box(c: &mut Criterion) {
         with_settled(
             &opts,
             |_, _| {},
-            |world, _| {
+            |world, _, _| {
                 g.throughput(Throughput::Elements(world.bodies().len() as u64));
                 let model = PaperModel::default();
-                g.bench_function(name, |b| {
-                    b.iter(|| black_box(world.step(&model, &mut ())).expect("stable"))
-                });
+                for threads in [1, 2] {
+                    let exec = Threads::new(threads).expect("thread pool");
+                    g.bench_function(format!("{name}_{threads}t"), |b| {
+                        b.iter(|| {
+                            black_box(world.step_with(&model, &mut (), &exec)).expect("stable")
+                        })
+                    });
+                }
             },
         )
         .expect("settling the reference box");

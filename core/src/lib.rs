@@ -41,6 +41,7 @@
 pub mod body;
 pub mod contact;
 pub mod error;
+pub mod exec;
 pub mod material;
 pub mod rig;
 pub mod shape;
@@ -53,12 +54,14 @@ pub use contact::{
     Capabilities, ContactForce, ContactGeometry, ContactModel, History, HookContext, Hooks,
 };
 pub use error::{Error, ParamError, Partner, StepError};
+pub use exec::{Executor, MAX_TASKS};
 pub use glam;
 pub use material::{Interaction, MAX_MATERIALS, Material, MaterialTable, PairParams};
 pub use rig::{Control, OutputSpec, Rig, run_rig};
 pub use shape::{CubicClump, ShapeBuilder, SolidSphere};
 pub use wall::{Wall, WallShape};
 pub use world::{
-    BYTES_PER_BODY, BYTES_PER_PAIR, BYTES_PER_SPHERE, BYTES_PER_WALL_PAIR, Buffers, MAX_WALLS,
-    Pair, Sphere, SphereAux, StaticStorage, StepStats, WallPair, World, WorldConfig,
+    BYTES_PER_BODY, BYTES_PER_PAIR, BYTES_PER_PAIR_PARALLEL, BYTES_PER_SPHERE, BYTES_PER_WALL_PAIR,
+    Buffers, MAX_WALLS, Pair, PairResult, Sphere, SphereAux, StaticStorage, StepStats, WallPair,
+    World, WorldConfig,
 };

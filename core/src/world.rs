@@ -16,6 +16,7 @@
 use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free};
 use crate::contact::{ContactForce, ContactGeometry, ContactModel, History, HookContext, Hooks};
 use crate::error::{Error, ParamError, Partner, StepError, check};
+use crate::exec::{Executor, MAX_TASKS};
 use crate::material::MaterialTable;
 use crate::wall::Wall;
 use glam::DVec3;
@@ -148,6 +149,8 @@ pub struct WallPair {
     pub force: DVec3,
     /// Contact point, m.
     pub point: DVec3,
+    /// Torque on the sphere's body about its centre of mass, N m.
+    pub torque: DVec3,
 }
 
 impl WallPair {
@@ -159,6 +162,28 @@ impl WallPair {
         history: Pair::ZERO.history,
         force: DVec3::ZERO,
         point: DVec3::ZERO,
+        torque: DVec3::ZERO,
+    };
+}
+
+/// What a pair contributed in the step, kept only when stepping in parallel (the serial path
+/// scatters it straight to the spheres).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairResult {
+    /// Force on sphere `i` (opposite on `j`), N.
+    pub force: DVec3,
+    /// Torque on the body of `i`, N m.
+    pub torque_i: DVec3,
+    /// Torque on the body of `j`, N m.
+    pub torque_j: DVec3,
+}
+
+impl PairResult {
+    /// Zero, for const storage initialisation.
+    pub const ZERO: PairResult = PairResult {
+        force: DVec3::ZERO,
+        torque_i: DVec3::ZERO,
+        torque_j: DVec3::ZERO,
     };
 }
 
@@ -170,6 +195,8 @@ pub struct SphereAux {
     torque: DVec3,
     pair_start: u32,
     pair_end: u32,
+    rev_start: u32,
+    rev_end: u32,
     wall_start: u32,
     wall_end: u32,
     cell: u32,
@@ -184,6 +211,8 @@ impl SphereAux {
         torque: DVec3::ZERO,
         pair_start: 0,
         pair_end: 0,
+        rev_start: 0,
+        rev_end: 0,
         wall_start: 0,
         wall_end: 0,
         cell: 0,
@@ -194,7 +223,9 @@ impl SphereAux {
 
 /// The buffers a world works in, supplied by the caller (a static on a controller, `Vec`s on a
 /// workstation). Capacities: bodies, spheres (and `aux`), pairs (two buffers, swapped at each
-/// rebuild), wall pairs (likewise), grid cells (`cells.len() - 1` cells).
+/// rebuild), wall pairs (likewise), grid cells (`cells.len() - 1` cells). `pair_results` and
+/// `reverse` are needed only to step with a parallel [`Executor`](crate::Executor) and may be empty
+/// otherwise.
 pub struct Buffers<'a> {
     /// Bodies.
     pub bodies: &'a mut [Body],
@@ -212,10 +243,15 @@ pub struct Buffers<'a> {
     pub wall_pairs_back: &'a mut [WallPair],
     /// Grid cell starts.
     pub cells: &'a mut [u32],
+    /// Per-pair results (parallel stepping only; as long as `pairs`, or empty).
+    pub pair_results: &'a mut [PairResult],
+    /// Reverse index: pairs by partner (parallel stepping only; as long as `pairs`, or empty).
+    pub reverse: &'a mut [u32],
 }
 
 /// Storage for a world of fixed capacity that can live in a `static` (no heap).
-/// `B` bodies, `S` spheres, `P` sphere pairs, `W` wall pairs, `G` grid cells.
+/// `B` bodies, `S` spheres, `P` sphere pairs, `W` wall pairs, `G` grid cells. It holds no parallel
+/// buffers: a controller steps on one thread.
 pub struct StaticStorage<
     const B: usize,
     const S: usize,
@@ -269,6 +305,8 @@ impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: us
             wall_pairs: &mut self.wall_pairs,
             wall_pairs_back: &mut self.wall_pairs_back,
             cells: &mut self.cells,
+            pair_results: &mut [],
+            reverse: &mut [],
         }
     }
 }
@@ -280,6 +318,8 @@ pub const BYTES_PER_SPHERE: usize =
     core::mem::size_of::<Sphere>() + core::mem::size_of::<SphereAux>();
 /// Bytes per listed pair (two buffers).
 pub const BYTES_PER_PAIR: usize = 2 * core::mem::size_of::<Pair>();
+/// Extra bytes per listed pair for parallel stepping (results and reverse index).
+pub const BYTES_PER_PAIR_PARALLEL: usize = core::mem::size_of::<PairResult>() + 4;
 /// Bytes per listed wall pair (two buffers).
 pub const BYTES_PER_WALL_PAIR: usize = 2 * core::mem::size_of::<WallPair>();
 
@@ -675,61 +715,49 @@ impl<'a> World<'a> {
         }
     }
 
-    /// Advance one time step with contact model `model` and hooks `hooks`.
+    /// Advance one time step with contact model `model` and hooks `hooks`, on this thread.
     pub fn step<M: ContactModel, H: Hooks>(
         &mut self,
         model: &M,
         hooks: &mut H,
     ) -> Result<(), StepError> {
+        self.step_with(model, hooks, &())
+    }
+
+    /// Advance one time step, running the per-body, per-pair and per-sphere loops on `exec`. The
+    /// result is bit-identical for every executor and thread count.
+    pub fn step_with<M: ContactModel, H: Hooks, E: Executor>(
+        &mut self,
+        model: &M,
+        hooks: &mut H,
+        exec: &E,
+    ) -> Result<(), StepError> {
+        let parallel = exec.threads() > 1;
+        if parallel
+            && (self.buf.pair_results.len() < self.buf.pairs.len()
+                || self.buf.reverse.len() < self.buf.pairs.len())
+        {
+            return Err(StepError::Capacity {
+                what: "parallel buffers (pair_results, reverse)",
+                capacity: self.buf.pair_results.len().min(self.buf.reverse.len()),
+            });
+        }
         let dt = self.config.dt;
         let g = self.config.gravity;
         let range = model.capabilities().range;
+        let tasks = (4 * exec.threads()).min(MAX_TASKS);
 
-        // 1. Half-kick, drift, and the body's sphere positions (one pass over bodies).
-        let mut max_disp2: f64 = 0.0;
-        {
-            let spheres = &mut self.buf.spheres[..self.n_spheres];
-            let aux = &mut self.buf.aux[..self.n_spheres];
-            for b in &mut self.buf.bodies[..self.n_bodies] {
-                match b.kind {
-                    BodyKind::Dynamic => {
-                        b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
-                        b.angular_momentum += b.torque * (0.5 * dt);
-                        b.position += b.velocity * dt;
-                        if b.is_isotropic() {
-                            b.angular_velocity = b.angular_momentum / b.inertia.x;
-                            if b.sphere_count > 1 {
-                                b.orientation =
-                                    (cayley(b.angular_velocity * dt) * b.orientation).normalize();
-                            }
-                        } else {
-                            b.orientation =
-                                rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
-                            b.angular_velocity = b.omega_from_momentum();
-                        }
-                    }
-                    BodyKind::Kinematic => {
-                        b.position += b.velocity * dt;
-                        if b.angular_velocity != DVec3::ZERO {
-                            b.orientation =
-                                (cayley(b.angular_velocity * dt) * b.orientation).normalize();
-                        }
-                    }
-                }
-                b.angular_speed = b.angular_velocity.length();
-                let range = b.first_sphere as usize..(b.first_sphere + b.sphere_count) as usize;
-                for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
-                    a.force = DVec3::ZERO;
-                    a.torque = DVec3::ZERO;
-                    s.position = if b.centred_sphere {
-                        b.position
-                    } else {
-                        b.position + b.orientation * s.offset
-                    };
-                    max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
-                }
-            }
-        }
+        // 1. Half-kick, drift and the bodies' sphere positions (one pass over bodies).
+        let max_disp2 = if parallel {
+            self.drift_parallel(exec, tasks, g, dt)
+        } else {
+            let (bodies, spheres, aux) = (
+                &mut self.buf.bodies[..self.n_bodies],
+                &mut self.buf.spheres[..self.n_spheres],
+                &mut self.buf.aux[..self.n_spheres],
+            );
+            drift(bodies, spheres, aux, 0, g, dt)
+        };
         let mut wall_moved: f64 = 0.0;
         for w in &mut self.walls {
             w.advance(dt);
@@ -747,14 +775,21 @@ impl<'a> World<'a> {
         self.time += dt;
         self.steps += 1;
 
-        // 3. Pair forces.
-        let overlap_error = self.evaluate_pairs(model, range);
-
-        // 4. Sum per body in canonical order; wall reactions. 5. Hooks, second half-kick.
-        // Without hooks the sum and the kick share one pass over the bodies.
+        // 3. Pair forces, summed per sphere in list order; 4. wall reactions.
+        let overlap_error = if parallel {
+            self.forces_parallel(model, range, exec, tasks)
+        } else {
+            self.forces_serial(model, range)
+        };
         self.wall_reactions();
-        if H::AFTER_FORCES {
-            self.sum_body_forces();
+
+        // 5. Sum per body, hooks, second half-kick. Without hooks the sum and the kick share one
+        // pass over the bodies.
+        let bad = if H::AFTER_FORCES {
+            let aux = &self.buf.aux[..self.n_spheres];
+            for b in &mut self.buf.bodies[..self.n_bodies] {
+                sum_spheres(b, aux);
+            }
             let mut ctx = HookContext {
                 time: self.time,
                 step: self.steps,
@@ -763,26 +798,10 @@ impl<'a> World<'a> {
                 walls: &self.walls,
             };
             hooks.after_forces(&mut ctx);
-        }
-        let aux = &self.buf.aux[..self.n_spheres];
-        let mut bad = None;
-        for (k, b) in self.buf.bodies[..self.n_bodies].iter_mut().enumerate() {
-            if !H::AFTER_FORCES {
-                sum_spheres(b, aux);
-            }
-            if b.kind == BodyKind::Dynamic {
-                b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
-                b.angular_momentum += b.torque * (0.5 * dt);
-                b.angular_velocity = b.omega_from_momentum();
-                if bad.is_none()
-                    && !(b.position.is_finite()
-                        && b.velocity.is_finite()
-                        && b.angular_momentum.is_finite())
-                {
-                    bad = Some(k as u32);
-                }
-            }
-        }
+            self.kick_parallel(exec, tasks, g, dt, false)
+        } else {
+            self.kick_parallel(exec, tasks, g, dt, true)
+        };
         if let Some(body) = bad {
             return Err(StepError::NonFinite {
                 body,
@@ -795,239 +814,286 @@ impl<'a> World<'a> {
         }
     }
 
-    fn evaluate_pairs<M: ContactModel>(&mut self, model: &M, range: f64) -> Option<StepError> {
-        let dt = self.config.dt;
-        let inv_dt = 1.0 / dt;
-        let guard = self.config.max_overlap_fraction;
-        let bodies = &self.buf.bodies[..self.n_bodies];
-        let spheres = &self.buf.spheres[..self.n_spheres];
-        let mats = &self.materials;
-        // Accumulators were zeroed with the position update.
+    fn drift_parallel<E: Executor>(&mut self, exec: &E, tasks: usize, g: DVec3, dt: f64) -> f64 {
+        struct Task<'t> {
+            bodies: &'t mut [Body],
+            spheres: &'t mut [Sphere],
+            aux: &'t mut [SphereAux],
+            first: usize,
+            max_disp2: f64,
+        }
+        let mut list: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
+        let chunk = self.n_bodies.div_ceil(tasks).max(1);
+        let mut bodies = &mut self.buf.bodies[..self.n_bodies];
+        let mut spheres = &mut self.buf.spheres[..self.n_spheres];
+        let mut aux = &mut self.buf.aux[..self.n_spheres];
+        let mut first = 0usize;
+        while !bodies.is_empty() {
+            let take = chunk.min(bodies.len());
+            let (b, rest) = core::mem::take(&mut bodies).split_at_mut(take);
+            bodies = rest;
+            let last = &b[take - 1];
+            let n_sph = (last.first_sphere + last.sphere_count) as usize - first;
+            let (s, srest) = core::mem::take(&mut spheres).split_at_mut(n_sph);
+            spheres = srest;
+            let (a, arest) = core::mem::take(&mut aux).split_at_mut(n_sph);
+            aux = arest;
+            let _ = list.push(Task {
+                bodies: b,
+                spheres: s,
+                aux: a,
+                first,
+                max_disp2: 0.0,
+            });
+            first += n_sph;
+        }
+        exec.for_each(&mut list, |t| {
+            t.max_disp2 = drift(t.bodies, t.spheres, t.aux, t.first, g, dt);
+        });
+        list.iter().map(|t| t.max_disp2).fold(0.0, f64::max)
+    }
+
+    fn kick_parallel<E: Executor>(
+        &mut self,
+        exec: &E,
+        tasks: usize,
+        g: DVec3,
+        dt: f64,
+        sum: bool,
+    ) -> Option<u32> {
+        struct Task<'t> {
+            bodies: &'t mut [Body],
+            first: u32,
+            bad: Option<u32>,
+        }
+        let aux = &self.buf.aux[..self.n_spheres];
+        let chunk = if exec.threads() > 1 {
+            self.n_bodies.div_ceil(tasks).max(1)
+        } else {
+            usize::MAX
+        };
+        let mut list: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
+        let mut bodies = &mut self.buf.bodies[..self.n_bodies];
+        let mut first = 0u32;
+        while !bodies.is_empty() {
+            let take = chunk.min(bodies.len());
+            let (b, rest) = core::mem::take(&mut bodies).split_at_mut(take);
+            bodies = rest;
+            let _ = list.push(Task {
+                bodies: b,
+                first,
+                bad: None,
+            });
+            first += take as u32;
+        }
+        exec.for_each(&mut list, |t| {
+            for (k, b) in t.bodies.iter_mut().enumerate() {
+                if sum {
+                    sum_spheres(b, aux);
+                }
+                if !kick(b, g, dt) && t.bad.is_none() {
+                    t.bad = Some(t.first + k as u32);
+                }
+            }
+        });
+        list.iter().find_map(|t| t.bad)
+    }
+
+    fn forces_serial<M: ContactModel>(&mut self, model: &M, range: f64) -> Option<StepError> {
+        let mut stats = TaskStats::new(self.config.max_overlap_fraction);
+        let ctx = PairContext {
+            bodies: &self.buf.bodies[..self.n_bodies],
+            spheres: &self.buf.spheres[..self.n_spheres],
+            walls: &self.walls,
+            materials: &self.materials,
+            model,
+            range,
+            dt: self.config.dt,
+            inv_dt: 1.0 / self.config.dt,
+        };
+        // Accumulators were zeroed with the position update; scatter in list order (i ascending,
+        // then j): each sphere receives the pairs where it is `j` (by i), then those where it is
+        // `i` (by j), then its walls — an order fixed by the active contacts alone.
         let aux = &mut self.buf.aux[..self.n_spheres];
-        let mut contacts = 0usize;
+        for p in &mut self.buf.pairs[..self.n_pairs] {
+            if let Some(c) = eval_pair(&ctx, p) {
+                stats.record(c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
+                let ai = &mut aux[p.i as usize];
+                ai.force += c.result.force;
+                ai.torque += c.result.torque_i;
+                let aj = &mut aux[p.j as usize];
+                aj.force -= c.result.force;
+                aj.torque += c.result.torque_j;
+            }
+        }
+        for p in &mut self.buf.wall_pairs[..self.n_wall_pairs] {
+            if let Some(c) = eval_wall_pair(&ctx, p) {
+                stats.record(c.overlap, c.rmin, p.sphere, Partner::Wall(p.wall));
+                let a = &mut aux[p.sphere as usize];
+                a.force += p.force;
+                a.torque += p.torque;
+            }
+        }
+        self.finish_stats(&[stats])
+    }
+
+    fn forces_parallel<M: ContactModel, E: Executor>(
+        &mut self,
+        model: &M,
+        range: f64,
+        exec: &E,
+        tasks: usize,
+    ) -> Option<StepError> {
+        struct PairTask<'t> {
+            pairs: &'t mut [Pair],
+            results: &'t mut [PairResult],
+            stats: TaskStats,
+        }
+        struct WallTask<'t> {
+            pairs: &'t mut [WallPair],
+            stats: TaskStats,
+        }
+        struct GatherTask<'t> {
+            aux: &'t mut [SphereAux],
+        }
+        let (n_pairs, n_wall_pairs, n_spheres) = (self.n_pairs, self.n_wall_pairs, self.n_spheres);
+        let guard = self.config.max_overlap_fraction;
+        let mut stats: heapless::Vec<TaskStats, { 2 * MAX_TASKS }> = heapless::Vec::new();
+        {
+            let ctx = PairContext {
+                bodies: &self.buf.bodies[..self.n_bodies],
+                spheres: &self.buf.spheres[..n_spheres],
+                walls: &self.walls,
+                materials: &self.materials,
+                model,
+                range,
+                dt: self.config.dt,
+                inv_dt: 1.0 / self.config.dt,
+            };
+            let mut list: heapless::Vec<PairTask<'_>, MAX_TASKS> = heapless::Vec::new();
+            let chunk = n_pairs.div_ceil(tasks).max(1);
+            let mut pairs = &mut self.buf.pairs[..n_pairs];
+            let mut results = &mut self.buf.pair_results[..n_pairs];
+            while !pairs.is_empty() {
+                let take = chunk.min(pairs.len());
+                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(take);
+                pairs = rest;
+                let (r, rrest) = core::mem::take(&mut results).split_at_mut(take);
+                results = rrest;
+                let _ = list.push(PairTask {
+                    pairs: p,
+                    results: r,
+                    stats: TaskStats::new(guard),
+                });
+            }
+            exec.for_each(&mut list, |t| {
+                for (p, r) in t.pairs.iter_mut().zip(t.results.iter_mut()) {
+                    if let Some(c) = eval_pair(&ctx, p) {
+                        t.stats.record(c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
+                        *r = c.result;
+                    }
+                }
+            });
+            for t in &list {
+                let _ = stats.push(t.stats);
+            }
+            let mut wlist: heapless::Vec<WallTask<'_>, MAX_TASKS> = heapless::Vec::new();
+            let chunk = n_wall_pairs.div_ceil(tasks).max(1);
+            let mut wps = &mut self.buf.wall_pairs[..n_wall_pairs];
+            while !wps.is_empty() {
+                let take = chunk.min(wps.len());
+                let (p, rest) = core::mem::take(&mut wps).split_at_mut(take);
+                wps = rest;
+                let _ = wlist.push(WallTask {
+                    pairs: p,
+                    stats: TaskStats::new(guard),
+                });
+            }
+            exec.for_each(&mut wlist, |t| {
+                for p in t.pairs.iter_mut() {
+                    if let Some(c) = eval_wall_pair(&ctx, p) {
+                        t.stats
+                            .record(c.overlap, c.rmin, p.sphere, Partner::Wall(p.wall));
+                    }
+                }
+            });
+            for t in &wlist {
+                let _ = stats.push(t.stats);
+            }
+        }
+        // Gather per sphere in the serial scatter's order: reverse pairs (by owner), own pairs
+        // (by partner), walls.
+        let pairs = &self.buf.pairs[..n_pairs];
+        let results = &self.buf.pair_results[..n_pairs];
+        let reverse = &self.buf.reverse[..n_pairs];
+        let wps = &self.buf.wall_pairs[..n_wall_pairs];
+        let mut list: heapless::Vec<GatherTask<'_>, MAX_TASKS> = heapless::Vec::new();
+        let chunk = n_spheres.div_ceil(tasks).max(1);
+        let mut aux = &mut self.buf.aux[..n_spheres];
+        while !aux.is_empty() {
+            let take = chunk.min(aux.len());
+            let (a, rest) = core::mem::take(&mut aux).split_at_mut(take);
+            aux = rest;
+            let _ = list.push(GatherTask { aux: a });
+        }
+        exec.for_each(&mut list, |t| {
+            for a in t.aux.iter_mut() {
+                let mut f = DVec3::ZERO;
+                let mut tq = DVec3::ZERO;
+                for &k in &reverse[a.rev_start as usize..a.rev_end as usize] {
+                    if pairs[k as usize].active {
+                        f -= results[k as usize].force;
+                        tq += results[k as usize].torque_j;
+                    }
+                }
+                for (p, r) in pairs[a.pair_start as usize..a.pair_end as usize]
+                    .iter()
+                    .zip(&results[a.pair_start as usize..a.pair_end as usize])
+                {
+                    if p.active {
+                        f += r.force;
+                        tq += r.torque_i;
+                    }
+                }
+                for p in &wps[a.wall_start as usize..a.wall_end as usize] {
+                    if p.active {
+                        f += p.force;
+                        tq += p.torque;
+                    }
+                }
+                a.force = f;
+                a.torque = tq;
+            }
+        });
+        drop(list);
+        self.finish_stats(&stats)
+    }
+
+    /// Reduce per-task statistics in task order into the step's stats; the first overlap error
+    /// by list position.
+    fn finish_stats(&mut self, stats: &[TaskStats]) -> Option<StepError> {
+        let mut contacts = 0;
+        let mut wall_contacts = 0;
         let mut worst: f64 = 0.0;
         let mut err = None;
-        for p in &mut self.buf.pairs[..self.n_pairs] {
-            let si = &spheres[p.i as usize];
-            let sj = &spheres[p.j as usize];
-            let d = si.position - sj.position;
-            let rsum = si.radius + sj.radius;
-            let reach = rsum + range;
-            let d2 = d.length_squared();
-            if d2 >= reach * reach {
-                if p.active {
-                    *p = Pair {
-                        i: p.i,
-                        j: p.j,
-                        ..Pair::ZERO
-                    };
-                }
-                continue;
+        for s in stats {
+            contacts += s.contacts;
+            wall_contacts += s.wall_contacts;
+            worst = worst.max(s.worst);
+            if let (None, Some((sphere, partner, fraction))) = (err, s.first) {
+                err = Some(StepError::Overlap {
+                    sphere,
+                    partner,
+                    fraction,
+                    step: self.steps,
+                });
             }
-            let dist = libm::sqrt(d2);
-            let n = d * (1.0 / dist);
-            let overlap = rsum - dist;
-            let rmin = si.radius.min(sj.radius);
-            if overlap > worst * rmin {
-                let frac = overlap / rmin;
-                worst = frac;
-                if frac > guard && err.is_none() {
-                    err = Some(StepError::Overlap {
-                        sphere: p.i,
-                        partner: Partner::Sphere(p.j),
-                        fraction: frac,
-                        step: self.steps,
-                    });
-                }
-            }
-            let bi = &bodies[si.body as usize];
-            let bj = &bodies[sj.body as usize];
-            let point = si.position - n * (si.radius - 0.5 * overlap);
-            let lever_i = point - bi.position;
-            let lever_j = point - bj.position;
-            let rel = (bi.velocity + bi.angular_velocity.cross(lever_i))
-                - (bj.velocity + bj.angular_velocity.cross(lever_j));
-            let lever_length = |b: &Body, r: f64, lever: DVec3| {
-                if b.centred_sphere {
-                    r - 0.5 * overlap
-                } else {
-                    lever.length()
-                }
-            };
-            let geom = ContactGeometry {
-                lever_length_i: lever_length(bi, si.radius, lever_i),
-                lever_length_j: lever_length(bj, sj.radius, lever_j),
-                angular_speed_i: bi.angular_speed,
-                angular_speed_j: bj.angular_speed,
-                inv_dt,
-                normal: n,
-                overlap,
-                radius_i: si.radius,
-                radius_j: sj.radius,
-                eff_radius: si.radius * sj.radius / rsum,
-                eff_mass: 1.0 / (bi.inv_mass + bj.inv_mass),
-                point,
-                lever_i,
-                lever_j,
-                rel_velocity: rel,
-                omega_i: bi.angular_velocity,
-                omega_j: bj.angular_velocity,
-                mass_i: if bi.inv_mass > 0.0 {
-                    bi.mass
-                } else {
-                    f64::INFINITY
-                },
-                mass_j: if bj.inv_mass > 0.0 {
-                    bj.mass
-                } else {
-                    f64::INFINITY
-                },
-                inertia_i: if bi.inv_mass > 0.0 {
-                    bi.min_inertia
-                } else {
-                    f64::INFINITY
-                },
-                inertia_j: if bj.inv_mass > 0.0 {
-                    bj.min_inertia
-                } else {
-                    f64::INFINITY
-                },
-                dt,
-                material_i: si.material,
-                material_j: sj.material,
-                wall: false,
-            };
-            project_history(&mut p.history, n);
-            let mut out = ContactForce::default();
-            model.force(
-                &geom,
-                mats.pair(si.material, sj.material),
-                &mut p.history,
-                &mut out,
-            );
-            let f = n * out.normal + out.tangential;
-            p.active = true;
-            // Scatter in list order (i ascending, then j): each sphere receives the pairs where it
-            // is `j` (by i), then those where it is `i` (by j), an order fixed by the active
-            // contacts alone.
-            let ai = &mut aux[p.i as usize];
-            ai.force += f;
-            ai.torque += lever_i.cross(f) + out.torque_i;
-            let aj = &mut aux[p.j as usize];
-            aj.force -= f;
-            aj.torque += out.torque_j - lever_j.cross(f);
-            contacts += 1;
-        }
-
-        let mut wall_contacts = 0usize;
-        let walls = &self.walls;
-        for p in &mut self.buf.wall_pairs[..self.n_wall_pairs] {
-            let s = &spheres[p.sphere as usize];
-            let w = &walls[p.wall as usize];
-            let reach = s.radius + range;
-            let prox = match w.shape.proximity(s.position, reach) {
-                Some(x) if w.enabled && x.distance < reach => x,
-                _ => {
-                    if p.active {
-                        *p = WallPair {
-                            sphere: p.sphere,
-                            wall: p.wall,
-                            ..WallPair::ZERO
-                        };
-                    }
-                    continue;
-                }
-            };
-            let n = prox.normal;
-            let overlap = s.radius - prox.distance;
-            if overlap > worst * s.radius {
-                let frac = overlap / s.radius;
-                worst = frac;
-                if frac > guard && err.is_none() {
-                    err = Some(StepError::Overlap {
-                        sphere: p.sphere,
-                        partner: Partner::Wall(p.wall),
-                        fraction: frac,
-                        step: self.steps,
-                    });
-                }
-            }
-            let b = &bodies[s.body as usize];
-            let point = s.position - n * (s.radius - 0.5 * overlap);
-            let lever_i = point - b.position;
-            let rel = b.velocity + b.angular_velocity.cross(lever_i) - w.velocity_at(point);
-            let geom = ContactGeometry {
-                lever_length_i: if b.centred_sphere {
-                    s.radius - 0.5 * overlap
-                } else {
-                    lever_i.length()
-                },
-                lever_length_j: 0.0,
-                angular_speed_i: b.angular_speed,
-                angular_speed_j: w.angular_velocity.length(),
-                inv_dt,
-                normal: n,
-                overlap,
-                radius_i: s.radius,
-                radius_j: f64::INFINITY,
-                eff_radius: s.radius,
-                eff_mass: if b.inv_mass > 0.0 {
-                    b.mass
-                } else {
-                    f64::INFINITY
-                },
-                point,
-                lever_i,
-                lever_j: DVec3::ZERO,
-                rel_velocity: rel,
-                omega_i: b.angular_velocity,
-                omega_j: w.angular_velocity,
-                mass_i: if b.inv_mass > 0.0 {
-                    b.mass
-                } else {
-                    f64::INFINITY
-                },
-                mass_j: f64::INFINITY,
-                inertia_i: if b.inv_mass > 0.0 {
-                    b.min_inertia
-                } else {
-                    f64::INFINITY
-                },
-                inertia_j: f64::INFINITY,
-                dt,
-                material_i: s.material,
-                material_j: w.material,
-                wall: true,
-            };
-            project_history(&mut p.history, n);
-            let mut out = ContactForce::default();
-            model.force(
-                &geom,
-                mats.pair(s.material, w.material),
-                &mut p.history,
-                &mut out,
-            );
-            let f = n * out.normal + out.tangential;
-            p.force = f;
-            p.point = point;
-            p.active = true;
-            let a = &mut aux[p.sphere as usize];
-            a.force += f;
-            a.torque += lever_i.cross(f) + out.torque_i;
-            wall_contacts += 1;
         }
         self.stats.contacts = contacts;
         self.stats.wall_contacts = wall_contacts;
         self.stats.listed_pairs = self.n_pairs;
         self.stats.max_overlap_fraction = worst;
         err
-    }
-
-    fn sum_body_forces(&mut self) {
-        let aux = &self.buf.aux[..self.n_spheres];
-        for b in &mut self.buf.bodies[..self.n_bodies] {
-            sum_spheres(b, aux);
-        }
     }
 
     fn wall_reactions(&mut self) {
@@ -1207,6 +1273,28 @@ impl<'a> World<'a> {
         }
         self.n_wall_pairs = nw;
 
+        // Reverse index for the parallel gather: for each sphere, the pairs where it is `j`, ordered
+        // by owner (pairs are in owner order, so a counting sort keeps that).
+        if self.buf.reverse.len() >= np {
+            for a in aux.iter_mut() {
+                a.rev_end = 0;
+            }
+            for p in &self.buf.pairs[..np] {
+                aux[p.j as usize].rev_end += 1;
+            }
+            let mut acc = 0u32;
+            for a in aux.iter_mut() {
+                let count = a.rev_end;
+                a.rev_start = acc;
+                a.rev_end = acc;
+                acc += count;
+            }
+            for (k, p) in self.buf.pairs[..np].iter().enumerate() {
+                let a = &mut aux[p.j as usize];
+                self.buf.reverse[a.rev_end as usize] = k as u32;
+                a.rev_end += 1;
+            }
+        }
         for (a, s) in aux.iter_mut().zip(spheres) {
             a.ref_position = s.position;
         }
@@ -1218,6 +1306,298 @@ impl<'a> World<'a> {
         self.stats.rebuilds += 1;
         Ok(())
     }
+}
+
+/// Half-kick, drift and sphere placement of `bodies`, whose spheres are `spheres` (starting at
+/// sphere index `first`); returns the largest squared sphere displacement since the last build.
+#[inline(always)]
+fn drift(
+    bodies: &mut [Body],
+    spheres: &mut [Sphere],
+    aux: &mut [SphereAux],
+    first: usize,
+    g: DVec3,
+    dt: f64,
+) -> f64 {
+    let mut max_disp2: f64 = 0.0;
+    for b in bodies {
+        match b.kind {
+            BodyKind::Dynamic => {
+                b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
+                b.angular_momentum += b.torque * (0.5 * dt);
+                b.position += b.velocity * dt;
+                if b.is_isotropic() {
+                    b.angular_velocity = b.angular_momentum / b.inertia.x;
+                    if b.sphere_count > 1 {
+                        b.orientation =
+                            (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                    }
+                } else {
+                    b.orientation = rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
+                    b.angular_velocity = b.omega_from_momentum();
+                }
+            }
+            BodyKind::Kinematic => {
+                b.position += b.velocity * dt;
+                if b.angular_velocity != DVec3::ZERO {
+                    b.orientation = (cayley(b.angular_velocity * dt) * b.orientation).normalize();
+                }
+            }
+        }
+        b.angular_speed = b.angular_velocity.length();
+        let range =
+            b.first_sphere as usize - first..(b.first_sphere + b.sphere_count) as usize - first;
+        for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
+            a.force = DVec3::ZERO;
+            a.torque = DVec3::ZERO;
+            s.position = if b.centred_sphere {
+                b.position
+            } else {
+                b.position + b.orientation * s.offset
+            };
+            max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
+        }
+    }
+    max_disp2
+}
+
+/// Second half-kick; false when the body's state is no longer finite.
+#[inline(always)]
+fn kick(b: &mut Body, g: DVec3, dt: f64) -> bool {
+    if b.kind != BodyKind::Dynamic {
+        return true;
+    }
+    b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
+    b.angular_momentum += b.torque * (0.5 * dt);
+    b.angular_velocity = b.omega_from_momentum();
+    b.position.is_finite() && b.velocity.is_finite() && b.angular_momentum.is_finite()
+}
+
+/// What a pair evaluation reads.
+struct PairContext<'c, M> {
+    bodies: &'c [Body],
+    spheres: &'c [Sphere],
+    walls: &'c [Wall],
+    materials: &'c MaterialTable,
+    model: &'c M,
+    range: f64,
+    dt: f64,
+    inv_dt: f64,
+}
+
+/// An active contact's contribution and its overlap (for the guard).
+struct Contribution {
+    result: PairResult,
+    overlap: f64,
+    rmin: f64,
+}
+
+/// Contact statistics of one task, reduced in task order.
+#[derive(Clone, Copy, Debug)]
+struct TaskStats {
+    contacts: usize,
+    wall_contacts: usize,
+    worst: f64,
+    guard: f64,
+    first: Option<(u32, Partner, f64)>,
+}
+
+impl TaskStats {
+    fn new(guard: f64) -> Self {
+        TaskStats {
+            contacts: 0,
+            wall_contacts: 0,
+            worst: 0.0,
+            guard,
+            first: None,
+        }
+    }
+
+    /// Count a contact; track the worst overlap and the first one beyond the guard (always a new
+    /// worst, so the division happens only then).
+    #[inline(always)]
+    fn record(&mut self, overlap: f64, rmin: f64, sphere: u32, partner: Partner) {
+        match partner {
+            Partner::Sphere(_) => self.contacts += 1,
+            Partner::Wall(_) => self.wall_contacts += 1,
+        }
+        if overlap > self.worst * rmin {
+            let frac = overlap / rmin;
+            self.worst = frac;
+            if frac > self.guard && self.first.is_none() {
+                self.first = Some((sphere, partner, frac));
+            }
+        }
+    }
+}
+
+/// Evaluate one listed sphere pair: `None` (and the history dropped) when out of reach.
+#[inline(always)]
+fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<Contribution> {
+    let si = &ctx.spheres[p.i as usize];
+    let sj = &ctx.spheres[p.j as usize];
+    let d = si.position - sj.position;
+    let rsum = si.radius + sj.radius;
+    let reach = rsum + ctx.range;
+    let d2 = d.length_squared();
+    if d2 >= reach * reach {
+        if p.active {
+            *p = Pair {
+                i: p.i,
+                j: p.j,
+                ..Pair::ZERO
+            };
+        }
+        return None;
+    }
+    let dist = libm::sqrt(d2);
+    let n = d * (1.0 / dist);
+    let overlap = rsum - dist;
+    let bi = &ctx.bodies[si.body as usize];
+    let bj = &ctx.bodies[sj.body as usize];
+    let point = si.position - n * (si.radius - 0.5 * overlap);
+    let lever_i = point - bi.position;
+    let lever_j = point - bj.position;
+    let rel = (bi.velocity + bi.angular_velocity.cross(lever_i))
+        - (bj.velocity + bj.angular_velocity.cross(lever_j));
+    let lever_length = |b: &Body, r: f64, lever: DVec3| {
+        if b.centred_sphere {
+            r - 0.5 * overlap
+        } else {
+            lever.length()
+        }
+    };
+    let finite = |b: &Body, x: f64| if b.inv_mass > 0.0 { x } else { f64::INFINITY };
+    let geom = ContactGeometry {
+        normal: n,
+        overlap,
+        radius_i: si.radius,
+        radius_j: sj.radius,
+        eff_radius: si.radius * sj.radius / rsum,
+        eff_mass: 1.0 / (bi.inv_mass + bj.inv_mass),
+        point,
+        lever_i,
+        lever_j,
+        lever_length_i: lever_length(bi, si.radius, lever_i),
+        lever_length_j: lever_length(bj, sj.radius, lever_j),
+        angular_speed_i: bi.angular_speed,
+        angular_speed_j: bj.angular_speed,
+        inv_dt: ctx.inv_dt,
+        rel_velocity: rel,
+        omega_i: bi.angular_velocity,
+        omega_j: bj.angular_velocity,
+        mass_i: finite(bi, bi.mass),
+        mass_j: finite(bj, bj.mass),
+        inertia_i: finite(bi, bi.min_inertia),
+        inertia_j: finite(bj, bj.min_inertia),
+        dt: ctx.dt,
+        material_i: si.material,
+        material_j: sj.material,
+        wall: false,
+    };
+    project_history(&mut p.history, n);
+    let mut out = ContactForce::default();
+    ctx.model.force(
+        &geom,
+        ctx.materials.pair(si.material, sj.material),
+        &mut p.history,
+        &mut out,
+    );
+    let f = n * out.normal + out.tangential;
+    p.active = true;
+    Some(Contribution {
+        result: PairResult {
+            force: f,
+            torque_i: lever_i.cross(f) + out.torque_i,
+            torque_j: out.torque_j - lever_j.cross(f),
+        },
+        overlap,
+        rmin: si.radius.min(sj.radius),
+    })
+}
+
+/// Evaluate one listed sphere–wall pair, storing its force, point and torque in the pair.
+#[inline(always)]
+fn eval_wall_pair<M: ContactModel>(
+    ctx: &PairContext<'_, M>,
+    p: &mut WallPair,
+) -> Option<Contribution> {
+    let s = &ctx.spheres[p.sphere as usize];
+    let w = &ctx.walls[p.wall as usize];
+    let reach = s.radius + ctx.range;
+    let prox = match w.shape.proximity(s.position, reach) {
+        Some(x) if w.enabled && x.distance < reach => x,
+        _ => {
+            if p.active {
+                *p = WallPair {
+                    sphere: p.sphere,
+                    wall: p.wall,
+                    ..WallPair::ZERO
+                };
+            }
+            return None;
+        }
+    };
+    let n = prox.normal;
+    let overlap = s.radius - prox.distance;
+    let b = &ctx.bodies[s.body as usize];
+    let point = s.position - n * (s.radius - 0.5 * overlap);
+    let lever_i = point - b.position;
+    let rel = b.velocity + b.angular_velocity.cross(lever_i) - w.velocity_at(point);
+    let dynamic = b.inv_mass > 0.0;
+    let geom = ContactGeometry {
+        normal: n,
+        overlap,
+        radius_i: s.radius,
+        radius_j: f64::INFINITY,
+        eff_radius: s.radius,
+        eff_mass: if dynamic { b.mass } else { f64::INFINITY },
+        point,
+        lever_i,
+        lever_j: DVec3::ZERO,
+        lever_length_i: if b.centred_sphere {
+            s.radius - 0.5 * overlap
+        } else {
+            lever_i.length()
+        },
+        lever_length_j: 0.0,
+        angular_speed_i: b.angular_speed,
+        angular_speed_j: w.angular_velocity.length(),
+        inv_dt: ctx.inv_dt,
+        rel_velocity: rel,
+        omega_i: b.angular_velocity,
+        omega_j: w.angular_velocity,
+        mass_i: if dynamic { b.mass } else { f64::INFINITY },
+        mass_j: f64::INFINITY,
+        inertia_i: if dynamic {
+            b.min_inertia
+        } else {
+            f64::INFINITY
+        },
+        inertia_j: f64::INFINITY,
+        dt: ctx.dt,
+        material_i: s.material,
+        material_j: w.material,
+        wall: true,
+    };
+    project_history(&mut p.history, n);
+    let mut out = ContactForce::default();
+    ctx.model.force(
+        &geom,
+        ctx.materials.pair(s.material, w.material),
+        &mut p.history,
+        &mut out,
+    );
+    let f = n * out.normal + out.tangential;
+    p.force = f;
+    p.point = point;
+    p.torque = lever_i.cross(f) + out.torque_i;
+    p.active = true;
+    Some(Contribution {
+        result: PairResult::ZERO,
+        overlap,
+        rmin: s.radius,
+    })
 }
 
 /// A body's force and torque: its spheres' accumulators summed in sphere order.

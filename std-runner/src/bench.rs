@@ -1,9 +1,10 @@
 //! The reference benchmark: the settled box shared with LAMMPS (`shared/peer/lammps/`).
 //! Settle, then time a stage of steps; report particle-steps per second.
 
+use crate::parallel::Threads;
 use crate::storage::{Capacity, HeapStorage};
 use chufa_contact::PaperModel;
-use chufa_core::{Rig, StepError, World, run_rig};
+use chufa_core::{Rig, StepError, World};
 use chufa_rigs::settled_box::contacts_per_particle;
 use chufa_rigs::{Particle, SettledBox};
 use serde::Serialize;
@@ -22,6 +23,8 @@ pub struct BenchOptions {
     pub timed_steps: u64,
     /// Rolling friction of every pair (0.05 in the reference).
     pub rolling_friction: f64,
+    /// Threads (settling and the timed stage).
+    pub threads: usize,
 }
 
 impl Default for BenchOptions {
@@ -32,6 +35,7 @@ impl Default for BenchOptions {
             settle_steps: 60_000,
             timed_steps: 2_000,
             rolling_friction: 0.05,
+            threads: 1,
         }
     }
 }
@@ -86,19 +90,18 @@ fn settle(
     rig: &mut SettledBox,
     world: &mut World<'_>,
     steps: u64,
+    exec: &Threads,
     progress: &mut impl FnMut(u64, &World<'_>),
 ) -> Result<(), BenchError> {
     let model = PaperModel::default();
-    let mut done = 0;
-    if steps > 0 {
-        run_rig(rig, world, &model, &mut (), steps, |w, _| {
-            done += 1;
-            if done % 1000 == 0 {
-                progress(done, w);
-            }
-            true
-        })
-        .map_err(BenchError::Step)?;
+    for done in 1..=steps {
+        world
+            .step_with(&model, &mut (), exec)
+            .map_err(BenchError::Step)?;
+        let _ = rig.control(world);
+        if done % 1000 == 0 {
+            progress(done, world);
+        }
     }
     Ok(())
 }
@@ -108,8 +111,9 @@ fn settle(
 pub fn with_settled<T>(
     opts: &BenchOptions,
     mut progress: impl FnMut(u64, &World<'_>),
-    f: impl FnOnce(&mut World<'_>, usize) -> T,
+    f: impl FnOnce(&mut World<'_>, usize, &Threads) -> T,
 ) -> Result<T, BenchError> {
+    let exec = Threads::new(opts.threads).map_err(BenchError::Threads)?;
     let mut rig = SettledBox::new(opts.count, opts.particle, opts.settle_steps);
     rig.rolling_friction = opts.rolling_friction;
     let (b, s) = rig.capacity();
@@ -117,8 +121,14 @@ pub fn with_settled<T>(
     let mut storage = HeapStorage::new(cap);
     let mut world = new_world(&mut storage, &rig)?;
     rig.setup(&mut world).map_err(BenchError::Setup)?;
-    settle(&mut rig, &mut world, opts.settle_steps, &mut progress)?;
-    Ok(f(&mut world, cap.bytes()))
+    settle(
+        &mut rig,
+        &mut world,
+        opts.settle_steps,
+        &exec,
+        &mut progress,
+    )?;
+    Ok(f(&mut world, cap.bytes(), &exec))
 }
 
 /// Run the benchmark; `progress` sees the world every 1000 settling steps.
@@ -128,13 +138,13 @@ pub fn run(
 ) -> Result<BenchReport, BenchError> {
     let t0 = Instant::now();
     let mut t_settle = 0.0;
-    let result = with_settled(opts, progress, |world, bytes| {
+    let result = with_settled(opts, progress, |world, bytes, exec| {
         t_settle = t0.elapsed().as_secs_f64();
         let model = PaperModel::default();
         let r0 = world.stats().rebuilds;
         let t1 = Instant::now();
         for _ in 0..opts.timed_steps {
-            world.step(&model, &mut ())?;
+            world.step_with(&model, &mut (), exec)?;
         }
         let timed = t1.elapsed().as_secs_f64();
         let n = world.bodies().len();
@@ -146,7 +156,7 @@ pub fn run(
             },
             particles: n,
             spheres: ns,
-            threads: 1,
+            threads: opts.threads,
             settle_steps: opts.settle_steps,
             timed_steps: opts.timed_steps,
             settle_wall_time_s: t_settle,
@@ -173,6 +183,8 @@ pub enum BenchError {
     Setup(chufa_core::Error),
     /// A step failed.
     Step(StepError),
+    /// The thread pool could not start.
+    Threads(String),
 }
 
 impl std::fmt::Display for BenchError {
@@ -180,6 +192,7 @@ impl std::fmt::Display for BenchError {
         match self {
             BenchError::Setup(e) => write!(f, "set-up failed: {e}"),
             BenchError::Step(e) => write!(f, "simulation failed: {e}"),
+            BenchError::Threads(e) => write!(f, "{e}"),
         }
     }
 }

@@ -135,7 +135,7 @@ struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// Threads (this release steps on one thread; more are refused rather than faked).
+    /// Threads (bit-identical results for any number).
     #[arg(long, default_value_t = 1)]
     threads: usize,
     /// Use 9-sphere clumps instead of spheres.
@@ -353,9 +353,9 @@ fn rigs() {
 }
 
 fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
-    if a.threads != 1 {
+    if a.threads == 0 || a.threads > 256 {
         return Err(BadInput(format!(
-            "--threads {} is not available yet: this release steps on one thread (valid: 1)",
+            "--threads {} is outside 1..=256",
             a.threads
         )));
     }
@@ -380,6 +380,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
         settle_steps: a.settle_steps,
         timed_steps: a.steps,
         rolling_friction: a.rolling_friction,
+        threads: a.threads,
     };
     if !(a.rolling_friction >= 0.0 && a.rolling_friction.is_finite()) {
         return Err(BadInput(format!(
@@ -424,11 +425,12 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             report.settle_wall_time_s
         );
         println!(
-            "timed {} steps in {:.3} s: {:.3} M particle-steps/s, {:.3} M sphere-steps/s (1 thread)",
+            "timed {} steps in {:.3} s: {:.3} M particle-steps/s, {:.3} M sphere-steps/s ({} thread(s))",
             report.timed_steps,
             report.timed_wall_time_s,
             report.particle_steps_per_s / 1e6,
-            report.sphere_steps_per_s / 1e6
+            report.sphere_steps_per_s / 1e6,
+            report.threads
         );
         println!(
             "contacts per particle {:.3}, wall contacts {}, pair-list builds in the timed stage {}",

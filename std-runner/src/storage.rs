@@ -1,7 +1,7 @@
 //! Heap-backed storage for a [`World`](chufa_core::World): the workstation counterpart of
 //! [`StaticStorage`](chufa_core::StaticStorage), allocated once, never grown during a run.
 
-use chufa_core::{Body, Buffers, Pair, Sphere, SphereAux, WallPair};
+use chufa_core::{Body, Buffers, Pair, PairResult, Sphere, SphereAux, WallPair};
 
 /// Capacities of a world.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,13 +36,13 @@ impl Capacity {
     pub fn bytes(&self) -> usize {
         self.bodies * chufa_core::BYTES_PER_BODY
             + self.spheres * chufa_core::BYTES_PER_SPHERE
-            + self.pairs * chufa_core::BYTES_PER_PAIR
+            + self.pairs * (chufa_core::BYTES_PER_PAIR + chufa_core::BYTES_PER_PAIR_PARALLEL)
             + self.wall_pairs * chufa_core::BYTES_PER_WALL_PAIR
             + (self.cells + 1) * 4
     }
 }
 
-/// Buffers on the heap.
+/// Buffers on the heap, including those for parallel stepping.
 pub struct HeapStorage {
     bodies: Vec<Body>,
     spheres: Vec<Sphere>,
@@ -52,6 +52,8 @@ pub struct HeapStorage {
     wall_pairs: Vec<WallPair>,
     wall_pairs_back: Vec<WallPair>,
     cells: Vec<u32>,
+    pair_results: Vec<PairResult>,
+    reverse: Vec<u32>,
 }
 
 impl HeapStorage {
@@ -66,6 +68,8 @@ impl HeapStorage {
             wall_pairs: vec![WallPair::ZERO; c.wall_pairs],
             wall_pairs_back: vec![WallPair::ZERO; c.wall_pairs],
             cells: vec![0; c.cells + 1],
+            pair_results: vec![PairResult::ZERO; c.pairs],
+            reverse: vec![0; c.pairs],
         }
     }
 
@@ -80,6 +84,8 @@ impl HeapStorage {
             wall_pairs: &mut self.wall_pairs,
             wall_pairs_back: &mut self.wall_pairs_back,
             cells: &mut self.cells,
+            pair_results: &mut self.pair_results,
+            reverse: &mut self.reverse,
         }
     }
 }

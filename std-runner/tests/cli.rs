@@ -35,7 +35,7 @@ fn bad_input_exits_2_and_names_the_field() {
         (vec!["run", "--set", "drop_height_mm=-5"], "drop_height_mm"),
         (vec!["run", "--set", "plate=wood"], "plate"),
         (vec!["run", "--set", "height=5"], "valid: drop_height_mm"),
-        (vec!["bench", "--threads", "3"], "--threads"),
+        (vec!["bench", "--threads", "0"], "--threads"),
     ] {
         let out = chufa().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
