@@ -798,9 +798,9 @@ impl<'a> World<'a> {
                 walls: &self.walls,
             };
             hooks.after_forces(&mut ctx);
-            self.kick_parallel(exec, tasks, g, dt, false)
+            self.kick_all(exec, tasks, g, dt, false)
         } else {
-            self.kick_parallel(exec, tasks, g, dt, true)
+            self.kick_all(exec, tasks, g, dt, true)
         };
         if let Some(body) = bad {
             return Err(StepError::NonFinite {
@@ -853,7 +853,7 @@ impl<'a> World<'a> {
         list.iter().map(|t| t.max_disp2).fold(0.0, f64::max)
     }
 
-    fn kick_parallel<E: Executor>(
+    fn kick_all<E: Executor>(
         &mut self,
         exec: &E,
         tasks: usize,
@@ -867,11 +867,21 @@ impl<'a> World<'a> {
             bad: Option<u32>,
         }
         let aux = &self.buf.aux[..self.n_spheres];
-        let chunk = if exec.threads() > 1 {
-            self.n_bodies.div_ceil(tasks).max(1)
-        } else {
-            usize::MAX
-        };
+        if exec.threads() == 1 {
+            // On the calling thread: an executor (a one-thread pool) would move the bodies to
+            // another core's cache every step.
+            let mut bad = None;
+            for (k, b) in self.buf.bodies[..self.n_bodies].iter_mut().enumerate() {
+                if sum {
+                    sum_spheres(b, aux);
+                }
+                if !kick(b, g, dt) && bad.is_none() {
+                    bad = Some(k as u32);
+                }
+            }
+            return bad;
+        }
+        let chunk = self.n_bodies.div_ceil(tasks).max(1);
         let mut list: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
         let mut bodies = &mut self.buf.bodies[..self.n_bodies];
         let mut first = 0u32;

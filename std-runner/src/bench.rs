@@ -94,11 +94,19 @@ fn settle(
     progress: &mut impl FnMut(u64, &World<'_>),
 ) -> Result<(), BenchError> {
     let model = PaperModel::default();
-    for done in 1..=steps {
-        world
-            .step_with(&model, &mut (), exec)
-            .map_err(BenchError::Step)?;
-        let _ = rig.control(world);
+    let mut done = 0;
+    while done < steps {
+        // Stepping runs on the pool in blocks of 1000 steps; progress reports come between them.
+        let block = 1000.min(steps - done);
+        exec.install(|| {
+            for _ in 0..block {
+                world.step_with(&model, &mut (), exec)?;
+                let _ = rig.control(world);
+            }
+            Ok(())
+        })
+        .map_err(BenchError::Step)?;
+        done += block;
         if done % 1000 == 0 {
             progress(done, world);
         }
@@ -143,9 +151,12 @@ pub fn run(
         let model = PaperModel::default();
         let r0 = world.stats().rebuilds;
         let t1 = Instant::now();
-        for _ in 0..opts.timed_steps {
-            world.step_with(&model, &mut (), exec)?;
-        }
+        exec.install(|| {
+            for _ in 0..opts.timed_steps {
+                world.step_with(&model, &mut (), exec)?;
+            }
+            Ok::<(), StepError>(())
+        })?;
         let timed = t1.elapsed().as_secs_f64();
         let n = world.bodies().len();
         let ns = world.spheres().len();

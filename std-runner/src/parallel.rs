@@ -21,6 +21,17 @@ impl Threads {
             .map_err(|e| format!("cannot start {n} threads: {e}"))?;
         Ok(Threads { pool })
     }
+
+    /// Run `f` (a stepping loop) on the pool, so that each step's parallel phases are forked from
+    /// a worker instead of waking the pool from outside four times per step (measured: a fifth of
+    /// the time went to the kernel's scheduler that way).
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        if self.pool.current_num_threads() == 1 {
+            f()
+        } else {
+            self.pool.install(f)
+        }
+    }
 }
 
 impl Executor for Threads {
@@ -29,6 +40,10 @@ impl Executor for Threads {
     }
     fn for_each<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: F) {
         let f = &f; // a shared reference is Send when F is Sync
-        self.pool.install(|| tasks.par_iter_mut().for_each(f));
+        if self.pool.current_thread_index().is_some() {
+            tasks.par_iter_mut().for_each(f);
+        } else {
+            self.pool.install(|| tasks.par_iter_mut().for_each(f));
+        }
     }
 }
