@@ -1441,6 +1441,20 @@ impl TaskStats {
     }
 }
 
+/// The model's force on `i` for a measured contact, with the history kept in the tangent plane.
+#[inline(always)]
+fn apply_model<M: ContactModel>(
+    ctx: &PairContext<'_, M>,
+    geom: &ContactGeometry,
+    history: &mut History,
+) -> (DVec3, ContactForce) {
+    project_history(history, geom.normal);
+    let mut out = ContactForce::default();
+    let pair = ctx.materials.pair(geom.material_i, geom.material_j);
+    ctx.model.force(geom, pair, history, &mut out);
+    (geom.normal * out.normal + out.tangential, out)
+}
+
 /// Evaluate one listed sphere pair: `None` (and the history dropped) when out of reach.
 #[inline(always)]
 fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<Contribution> {
@@ -1505,15 +1519,7 @@ fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<
         material_j: sj.material,
         wall: false,
     };
-    project_history(&mut p.history, n);
-    let mut out = ContactForce::default();
-    ctx.model.force(
-        &geom,
-        ctx.materials.pair(si.material, sj.material),
-        &mut p.history,
-        &mut out,
-    );
-    let f = n * out.normal + out.tangential;
+    let (f, out) = apply_model(ctx, &geom, &mut p.history);
     p.active = true;
     Some(Contribution {
         result: PairResult {
@@ -1590,15 +1596,7 @@ fn eval_wall_pair<M: ContactModel>(
         material_j: w.material,
         wall: true,
     };
-    project_history(&mut p.history, n);
-    let mut out = ContactForce::default();
-    ctx.model.force(
-        &geom,
-        ctx.materials.pair(s.material, w.material),
-        &mut p.history,
-        &mut out,
-    );
-    let f = n * out.normal + out.tangential;
+    let (f, out) = apply_model(ctx, &geom, &mut p.history);
     p.force = f;
     p.point = point;
     p.torque = lever_i.cross(f) + out.torque_i;
