@@ -3,6 +3,7 @@
 
 use crate::contact::{ContactModel, Hooks};
 use crate::error::{Error, StepError};
+use crate::exec::Executor;
 use crate::material::MaterialTable;
 use crate::world::{World, WorldConfig};
 
@@ -52,22 +53,29 @@ pub trait Rig {
     }
     /// Upper bound on the steps the rig needs, for progress bars and a runaway guard.
     fn max_steps(&self, world: &World<'_>) -> u64;
+    /// Quantities sampled over time (the columns of `series.csv` after the time).
+    fn series(&self) -> &'static [OutputSpec] {
+        &[]
+    }
+    /// Current values of [`Rig::series`], in order, into `values` (as long as the series).
+    fn sample(&self, _world: &World<'_>, _values: &mut [f64]) {}
 }
 
-/// Drive `rig` in `world` until it is done or `max_steps` pass; returns the steps taken. The
-/// `on_step` callback sees the world after each step (progress, series, checkpoints) and may stop
-/// the run early by returning `false`.
-pub fn run_rig<R: Rig + ?Sized, M: ContactModel, H: Hooks>(
+/// Drive `rig` in `world` until it is done or `max_steps` pass, stepping on `exec`; returns the
+/// steps taken. The `on_step` callback sees the world after each step (progress, series,
+/// checkpoints) and may stop the run early by returning `false`.
+pub fn run_rig<R: Rig + ?Sized, M: ContactModel, H: Hooks, E: Executor>(
     rig: &mut R,
     world: &mut World<'_>,
     model: &M,
     hooks: &mut H,
+    exec: &E,
     max_steps: u64,
     mut on_step: impl FnMut(&World<'_>, &R) -> bool,
 ) -> Result<u64, StepError> {
     let mut n = 0;
     while n < max_steps {
-        world.step(model, hooks)?;
+        world.step_with(model, hooks, exec)?;
         n += 1;
         if rig.control(world) == Control::Done || !on_step(world, rig) {
             break;

@@ -60,11 +60,14 @@ impl std::fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
-/// Build the rig's world on the heap, run it to the end and collect its outputs.
-pub fn execute<R: Rig, M: ContactModel>(
+/// Build the rig's world on the heap, run it to the end on `threads` threads and collect its
+/// outputs. `on_step` sees the world before the first step and after every step, and may stop
+/// the run by returning `false`.
+pub fn execute<R: Rig + Send, M: ContactModel>(
     rig: &mut R,
     model: &M,
-    mut on_step: impl FnMut(&World<'_>, &R) -> bool,
+    threads: &crate::parallel::Threads,
+    mut on_step: impl FnMut(&World<'_>, &R) -> bool + Send,
 ) -> Result<Outcome, RunError> {
     let (bodies, spheres) = rig.capacity();
     let mut storage = HeapStorage::new(Capacity::for_particles(bodies, spheres));
@@ -73,12 +76,13 @@ pub fn execute<R: Rig, M: ContactModel>(
     rig.setup(&mut world).map_err(RunError::Setup)?;
     let max = rig.max_steps(&world);
     let start = Instant::now();
-    let steps = run_rig(rig, &mut world, model, &mut (), max, &mut on_step).map_err(|error| {
-        RunError::Step {
-            error,
-            dt: world.config().dt,
-            rayleigh_time_step_s: world.rayleigh_time_step(),
-        }
+    let _ = on_step(&world, rig);
+    let result =
+        threads.install(|| run_rig(rig, &mut world, model, &mut (), threads, max, &mut on_step));
+    let steps = result.map_err(|error| RunError::Step {
+        error,
+        dt: world.config().dt,
+        rayleigh_time_step_s: world.rayleigh_time_step(),
     })?;
     let wall = start.elapsed().as_secs_f64();
     let outputs = rig

@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod execute;
 pub mod files;
+pub mod output;
 pub mod parallel;
 pub mod seeds_cli;
 pub mod storage;

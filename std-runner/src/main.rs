@@ -3,6 +3,8 @@
 //! Exit codes: 0 done, 2 bad input, 3 simulation failure.
 
 use chufa::bench::{self, BenchOptions};
+use chufa::output::RunFiles;
+use chufa::parallel::Threads;
 use chufa::seeds_cli::{self, Builder};
 use chufa::{Outcome, execute, files};
 use chufa_contact::PaperModel;
@@ -128,6 +130,18 @@ struct RunArgs {
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     json: bool,
+    /// Write result.json, series.csv, series.svg and ParaView files (run.pvd) into this folder.
+    #[arg(long, value_name = "DIR")]
+    out: Option<std::path::PathBuf>,
+    /// ParaView frame every N steps (0: none).
+    #[arg(long, default_value_t = 1000, value_name = "N")]
+    vtk_every: u64,
+    /// Series sample every N steps.
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    series_every: u64,
+    /// Threads (bit-identical results for any number).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 #[derive(Parser)]
@@ -265,7 +279,40 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let mut ff =
         FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
     let input_e = variety.surface_restitution(plate);
-    let out = match execute(&mut ff, &PaperModel::default(), |_, _| true) {
+    if a.threads == 0 || a.threads > 256 {
+        return Err(BadInput(format!(
+            "--threads {} is outside 1..=256",
+            a.threads
+        )));
+    }
+    if a.series_every == 0 {
+        return Err(BadInput(
+            "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
+        ));
+    }
+    let threads = Threads::new(a.threads).map_err(BadInput)?;
+    let mut files = match &a.out {
+        Some(dir) => Some(
+            RunFiles::new(dir, &ff, a.vtk_every, a.series_every)
+                .map_err(|e| BadInput(format!("--out {}: {e}", dir.display())))?,
+        ),
+        None => None,
+    };
+    let mut io_error = None;
+    let result = execute(&mut ff, &PaperModel::default(), &threads, |w, rig| {
+        if let Some(f) = files.as_mut() {
+            if let Err(e) = f.observe(w, rig) {
+                io_error = Some(e);
+                return false;
+            }
+        }
+        true
+    });
+    if let Some(e) = io_error {
+        eprintln!("error: writing into --out: {e}");
+        return Ok(ExitCode::from(3));
+    }
+    let out = match result {
         Ok(o) => o,
         Err(chufa::RunError::Setup(e)) => return Err(BadInput(e.to_string())),
         Err(e) => {
@@ -280,17 +327,24 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             .map(|x| x.1)
             .unwrap_or(f64::NAN)
     };
+    let j = run_json(
+        &out,
+        &[
+            ("variety", json!(variety.name()), ""),
+            ("plate", json!(plate_name), ""),
+            ("drop_height_mm", json!(height), "mm"),
+            ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
+            ("restitution_input", json!(input_e), "1"),
+            ("threads", json!(a.threads), ""),
+        ],
+    );
+    if let (Some(f), Some(dir)) = (&files, &a.out) {
+        if let Err(e) = f.finish(&j, "free-fall") {
+            eprintln!("error: writing into --out {}: {e}", dir.display());
+            return Ok(ExitCode::from(3));
+        }
+    }
     if a.json {
-        let j = run_json(
-            &out,
-            &[
-                ("variety", json!(variety.name()), ""),
-                ("plate", json!(plate_name), ""),
-                ("drop_height_mm", json!(height), "mm"),
-                ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
-                ("restitution_input", json!(input_e), "1"),
-            ],
-        );
         println!(
             "{}",
             serde_json::to_string_pretty(&j).expect("serialisable")
@@ -317,6 +371,12 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "  {} steps of {:.1e} s in {:.3} s wall time",
             out.steps, 1e-5, out.wall_time_s
         );
+        if let Some(dir) = &a.out {
+            println!(
+                "  files: {}/result.json, series.csv, series.svg, run.pvd (ParaView)",
+                dir.display()
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

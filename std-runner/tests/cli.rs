@@ -201,3 +201,65 @@ fn seed_commands_reject_bad_input_with_the_valid_choices() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn run_out_dir_holds_result_series_plot_and_paraview_files() {
+    let dir = std::env::temp_dir().join(format!("chufa-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = chufa()
+        .args([
+            "run",
+            "--json",
+            "--vtk-every",
+            "5000",
+            "--threads",
+            "2",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(stdout, file, "result.json is what --json prints");
+    let csv = std::fs::read_to_string(dir.join("series.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "time_s,lowest_point_mm,velocity_z_m_s,plate_force_n"
+    );
+    assert!(lines.count() > 100);
+    let pvd = std::fs::read_to_string(dir.join("run.pvd")).unwrap();
+    let frames: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+        .collect();
+    assert!(frames.len() >= 8, "{frames:?}");
+    for f in frames {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(
+            text.contains("<VTKFile type=\"PolyData\"") && text.trim_end().ends_with("</VTKFile>"),
+            "{f}"
+        );
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("series.svg"))
+            .unwrap()
+            .contains("<polyline")
+    );
+    // Same result on one thread, bit for bit.
+    let one = chufa()
+        .args(["run", "--json", "--threads", "1"])
+        .output()
+        .unwrap();
+    let one: serde_json::Value = serde_json::from_slice(&one.stdout).unwrap();
+    assert_eq!(one["outputs"], stdout["outputs"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

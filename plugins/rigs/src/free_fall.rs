@@ -54,6 +54,24 @@ const OUTPUTS: &[OutputSpec] = &[
     },
 ];
 
+const SERIES: &[OutputSpec] = &[
+    OutputSpec {
+        key: "lowest_point_mm",
+        unit: "mm",
+        doc: "height of the seed's lowest point above the plate",
+    },
+    OutputSpec {
+        key: "velocity_z_m_s",
+        unit: "m/s",
+        doc: "vertical velocity of the seed",
+    },
+    OutputSpec {
+        key: "plate_force_n",
+        unit: "N",
+        doc: "normal force on the plate",
+    },
+];
+
 impl FreeFall {
     /// A drop of `seed` of `variety` on `plate` from `drop_height_mm`, with time step `dt`.
     pub fn new(
@@ -165,6 +183,19 @@ impl Rig for FreeFall {
             Phase::Contact => "impact",
             Phase::Rebound => "rebound",
             Phase::Done => "done",
+        }
+    }
+    fn series(&self) -> &'static [OutputSpec] {
+        SERIES
+    }
+    fn sample(&self, world: &World<'_>, values: &mut [f64]) {
+        let b = world.bodies()[0];
+        let lowest = self.lowest_point(world) * 1e3;
+        for (v, x) in values
+            .iter_mut()
+            .zip([lowest, b.velocity.z, 0.0 - world.walls()[0].force.z])
+        {
+            *v = x;
         }
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
