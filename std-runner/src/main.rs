@@ -117,7 +117,7 @@ enum MassModelArg {
     Matched,
 }
 
-#[derive(Parser, Default)]
+#[derive(Parser)]
 struct RunArgs {
     /// Rig name (see `chufa rigs`).
     rig: Option<String>,
@@ -174,9 +174,8 @@ struct BenchArgs {
     trace_every: Option<u64>,
 }
 
-#[derive(Clone, Copy, ValueEnum, Default)]
+#[derive(Clone, Copy, ValueEnum)]
 enum VarietyArg {
-    #[default]
     Jinong1,
     Jinong2,
     Jinong3,
@@ -198,7 +197,7 @@ struct BadInput(String);
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run(RunArgs::default()),
+        None => run(RunArgs::parse_from(["run"])),
         Some(Command::Run(a)) => run(a),
         Some(Command::Rigs) => {
             rigs();
