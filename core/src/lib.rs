@@ -57,7 +57,7 @@ pub use error::{Error, ParamError, Partner, StepError};
 pub use exec::{Executor, MAX_TASKS};
 pub use glam;
 pub use material::{Interaction, MAX_MATERIALS, Material, MaterialTable, PairParams};
-pub use rig::{Control, OutputSpec, Rig, run_rig};
+pub use rig::{Control, MAX_RIG_STATE, OutputSpec, Rig, run_rig};
 pub use shape::{CubicClump, ShapeBuilder, SolidSphere};
 pub use wall::{Wall, WallShape};
 pub use world::{

@@ -164,7 +164,7 @@ impl PairParams {
 }
 
 /// The materials of a world and the interaction of every pair, with the pair table compiled.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MaterialTable {
     materials: heapless::Vec<Material, MAX_MATERIALS>,

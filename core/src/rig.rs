@@ -59,7 +59,19 @@ pub trait Rig {
     }
     /// Current values of [`Rig::series`], in order, into `values` (as long as the series).
     fn sample(&self, _world: &World<'_>, _values: &mut [f64]) {}
+    /// Write the rig's phase state (what changes during a run) into `out`; returns how many values
+    /// it wrote. With the world's state this is all a checkpoint needs to resume the rig.
+    fn save_state(&self, _out: &mut [f64]) -> usize {
+        0
+    }
+    /// Restore the phase state written by [`Rig::save_state`].
+    fn load_state(&mut self, _state: &[f64]) -> Result<(), Error> {
+        Ok(())
+    }
 }
+
+/// Room for a rig's phase state in a checkpoint.
+pub const MAX_RIG_STATE: usize = 64;
 
 /// Drive `rig` in `world` until it is done or `max_steps` pass, stepping on `exec`; returns the
 /// steps taken. The `on_step` callback sees the world after each step (progress, series,

@@ -534,6 +534,51 @@ impl<'a> World<'a> {
         Ok(id)
     }
 
+    /// Re-insert a body exactly as saved (a checkpoint): every field of `body` is kept bit for bit
+    /// except its sphere range, which is reassigned. `spheres` are the body's spheres as saved.
+    pub fn restore_body(&mut self, body: Body, spheres: &[Sphere]) -> Result<u32, Error> {
+        if self.n_bodies >= self.buf.bodies.len() {
+            return Err(Error::Capacity {
+                what: "bodies",
+                capacity: self.buf.bodies.len(),
+            });
+        }
+        if self.n_spheres + spheres.len() > self.buf.spheres.len() {
+            return Err(Error::Capacity {
+                what: "spheres",
+                capacity: self.buf.spheres.len(),
+            });
+        }
+        let id = self.n_bodies as u32;
+        for s in spheres {
+            if s.material as usize >= self.materials.len() {
+                return Err(Error::UnknownMaterial {
+                    index: s.material as usize,
+                    count: self.materials.len(),
+                });
+            }
+            self.buf.spheres[self.n_spheres] = Sphere { body: id, ..*s };
+            self.buf.aux[self.n_spheres] = SphereAux::ZERO;
+            self.n_spheres += 1;
+            self.max_radius = self.max_radius.max(s.radius);
+        }
+        self.buf.bodies[self.n_bodies] = Body {
+            first_sphere: self.n_spheres as u32 - spheres.len() as u32,
+            sphere_count: spheres.len() as u32,
+            ..body
+        };
+        self.n_bodies += 1;
+        self.needs_build = true;
+        Ok(id)
+    }
+
+    /// The spheres of body `b`.
+    pub fn body_spheres(&self, b: usize) -> &[Sphere] {
+        let body = &self.buf.bodies[b];
+        &self.buf.spheres
+            [body.first_sphere as usize..(body.first_sphere + body.sphere_count) as usize]
+    }
+
     /// Add a wall; returns its index.
     pub fn add_wall(&mut self, wall: Wall) -> Result<u16, Error> {
         if wall.material as usize >= self.materials.len() {

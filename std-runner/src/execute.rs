@@ -15,7 +15,7 @@ pub struct Outcome {
     pub particles: usize,
     /// Spheres.
     pub spheres: usize,
-    /// Steps taken.
+    /// Steps taken in all (including those before a resume).
     pub steps: u64,
     /// Simulated time, s.
     pub simulated_time_s: f64,
@@ -30,6 +30,8 @@ pub struct Outcome {
 pub enum RunError {
     /// The rig could not be set up (bad parameters).
     Setup(chufa_core::Error),
+    /// A checkpoint's world could not be rebuilt.
+    Resume(String),
     /// The simulation failed; the diagnosis names the step and the stable time step.
     Step {
         /// What happened.
@@ -45,6 +47,7 @@ impl std::fmt::Display for RunError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             RunError::Setup(e) => write!(f, "bad input: {e}"),
+            RunError::Resume(e) => write!(f, "cannot resume: {e}"),
             RunError::Step {
                 error,
                 dt,
@@ -67,16 +70,44 @@ pub fn execute<R: Rig + Send, M: ContactModel>(
     rig: &mut R,
     model: &M,
     threads: &crate::parallel::Threads,
+    on_step: impl FnMut(&World<'_>, &R) -> bool + Send,
+) -> Result<Outcome, RunError> {
+    execute_from(rig, model, threads, None, on_step)
+}
+
+/// As [`execute`], continuing from a checkpoint's world when `start` is given (the rig's phase
+/// state must already be loaded); `on_step` is then not called before the first step (the
+/// checkpoint's step was observed before it was written).
+pub fn execute_from<R: Rig + Send, M: ContactModel>(
+    rig: &mut R,
+    model: &M,
+    threads: &crate::parallel::Threads,
+    start: Option<&crate::checkpoint::WorldState>,
     mut on_step: impl FnMut(&World<'_>, &R) -> bool + Send,
 ) -> Result<Outcome, RunError> {
-    let (bodies, spheres) = rig.capacity();
-    let mut storage = HeapStorage::new(Capacity::for_particles(bodies, spheres));
-    let mats = rig.materials().map_err(RunError::Setup)?;
-    let mut world = World::new(storage.buffers(), rig.config(), mats).map_err(RunError::Setup)?;
-    rig.setup(&mut world).map_err(RunError::Setup)?;
-    let max = rig.max_steps(&world);
-    let start = Instant::now();
-    let _ = on_step(&world, rig);
+    let mut storage;
+    let mut world = match start {
+        Some(state) => {
+            storage = state.storage();
+            state
+                .restore(&mut storage, model.capabilities().range)
+                .map_err(RunError::Resume)?
+        }
+        None => {
+            let (bodies, spheres) = rig.capacity();
+            storage = HeapStorage::new(Capacity::for_particles(bodies, spheres));
+            let mats = rig.materials().map_err(RunError::Setup)?;
+            let mut w =
+                World::new(storage.buffers(), rig.config(), mats).map_err(RunError::Setup)?;
+            rig.setup(&mut w).map_err(RunError::Setup)?;
+            w
+        }
+    };
+    let max = rig.max_steps(&world).saturating_sub(world.step_count());
+    let start_time = Instant::now();
+    if start.is_none() && !on_step(&world, rig) {
+        return Ok(outcome(rig, &world, 0.0));
+    }
     let result =
         threads.install(|| run_rig(rig, &mut world, model, &mut (), threads, max, &mut on_step));
     let steps = result.map_err(|error| RunError::Step {
@@ -84,20 +115,24 @@ pub fn execute<R: Rig + Send, M: ContactModel>(
         dt: world.config().dt,
         rayleigh_time_step_s: world.rayleigh_time_step(),
     })?;
-    let wall = start.elapsed().as_secs_f64();
+    let _ = steps;
+    Ok(outcome(rig, &world, start_time.elapsed().as_secs_f64()))
+}
+
+fn outcome<R: Rig>(rig: &R, world: &World<'_>, wall: f64) -> Outcome {
     let outputs = rig
         .outputs()
         .iter()
         .filter_map(|o| rig.output(o.key).map(|v| (o.key, v)))
         .collect();
-    Ok(Outcome {
+    Outcome {
         rig: rig.name(),
         outputs,
         particles: world.bodies().len(),
         spheres: world.spheres().len(),
-        steps,
+        steps: world.step_count(),
         simulated_time_s: world.time(),
         wall_time_s: wall,
         rayleigh_time_step_s: world.rayleigh_time_step(),
-    })
+    }
 }

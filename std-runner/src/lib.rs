@@ -4,6 +4,7 @@
 //! and the `chufa` command. The physics lives in `chufa-core` and the plugins; this crate drives it.
 
 pub mod bench;
+pub mod checkpoint;
 pub mod execute;
 pub mod files;
 pub mod output;
@@ -11,5 +12,5 @@ pub mod parallel;
 pub mod seeds_cli;
 pub mod storage;
 
-pub use execute::{Outcome, RunError, execute};
+pub use execute::{Outcome, RunError, execute, execute_from};
 pub use storage::{Capacity, HeapStorage};

@@ -1,21 +1,24 @@
 //! The `chufa` command: run rigs, list them, benchmark the engine.
 //!
-//! Exit codes: 0 done, 2 bad input, 3 simulation failure.
+//! Exit codes: 0 done, 2 bad input, 3 simulation failure, 130 interrupted (checkpoint written).
 
 use chufa::bench::{self, BenchOptions};
-use chufa::output::RunFiles;
+use chufa::checkpoint;
+use chufa::output::{FilesState, RunFiles};
 use chufa::parallel::Threads;
 use chufa::seeds_cli::{self, Builder};
-use chufa::{Outcome, execute, files};
+use chufa::{Outcome, execute_from, files};
 use chufa_contact::PaperModel;
 use chufa_contact::materials;
-use chufa_core::Clump;
+use chufa_core::{Clump, Rig};
 use chufa_rigs::{FreeFall, Particle};
 use chufa_seeds::{Surface, Variety};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::{Value, json};
 use std::io::IsTerminal;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
 #[command(
@@ -34,6 +37,8 @@ enum Command {
     Run(RunArgs),
     /// List the rigs with their parameters and outputs.
     Rigs,
+    /// Continue an interrupted run from its checkpoint.
+    Resume(ResumeArgs),
     /// The settled-box reference benchmark (the LAMMPS peer problem): settle, then time.
     Bench(BenchArgs),
     /// List the seed varieties and their data.
@@ -142,6 +147,24 @@ struct RunArgs {
     /// Threads (bit-identical results for any number).
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// Write DIR/checkpoint.bin every N steps (0: only when interrupted); needs --out.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    checkpoint_every: u64,
+    /// Stop after N steps with a checkpoint, as an interrupt would (exit 130); needs --out.
+    #[arg(long, value_name = "N")]
+    stop_after: Option<u64>,
+}
+
+#[derive(Parser)]
+struct ResumeArgs {
+    /// The checkpoint, DIR/checkpoint.bin.
+    checkpoint: std::path::PathBuf,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    json: bool,
+    /// Threads (bit-identical results for any number).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 #[derive(Parser)]
@@ -204,6 +227,7 @@ fn main() -> ExitCode {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Bench(a)) => bench_cmd(a),
+        Some(Command::Resume(a)) => resume(a),
         Some(Command::Varieties { json }) => {
             if json {
                 println!(
@@ -246,6 +270,20 @@ fn parse_f64(key: &str, v: &str) -> Result<f64, BadInput> {
         .ok_or_else(|| BadInput(format!("{key} = {v:?} is not a finite number")))
 }
 
+/// What a run was asked to do: everything a checkpoint needs to rebuild the rig.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct FreeFallRequest {
+    variety: String,
+    plate: String,
+    drop_height_mm: f64,
+    vtk_every: u64,
+    series_every: u64,
+    checkpoint_every: u64,
+    out: Option<std::path::PathBuf>,
+}
+
+type RunCheckpoint = checkpoint::Checkpoint<FreeFallRequest, FilesState>;
+
 fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let rig = a.rig.as_deref().unwrap_or("free-fall");
     if rig != "free-fall" {
@@ -253,7 +291,6 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "unknown rig {rig:?} (valid: free-fall; `chufa bench` runs the settled box)"
         )));
     }
-    let variety = a.variety.variety();
     let (mut height, mut plate_name) = (100.0, "steel".to_string());
     for kv in &a.set {
         let (k, v) = kv
@@ -269,44 +306,132 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             }
         }
     }
-    let plate = plate_from(&plate_name)?;
-    // The seed is the sphere of its mean dimensions' volume: the experiment measures the
-    // restitution of the contact, and a clump's spin after impact would mix in its shape.
-    let dims = variety.dimensions();
-    let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
-    let seed: Clump = Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED);
-    let mut ff =
-        FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
-    let input_e = variety.surface_restitution(plate);
-    if a.threads == 0 || a.threads > 256 {
-        return Err(BadInput(format!(
-            "--threads {} is outside 1..=256",
-            a.threads
-        )));
-    }
     if a.series_every == 0 {
         return Err(BadInput(
             "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
         ));
     }
-    let threads = Threads::new(a.threads).map_err(BadInput)?;
-    let mut files = match &a.out {
-        Some(dir) => Some(
-            RunFiles::new(dir, &ff, a.vtk_every, a.series_every)
-                .map_err(|e| BadInput(format!("--out {}: {e}", dir.display())))?,
-        ),
+    if (a.checkpoint_every > 0 || a.stop_after.is_some()) && a.out.is_none() {
+        return Err(BadInput("--checkpoint-every and --stop-after need --out DIR (checkpoints go to DIR/checkpoint.bin)".into()));
+    }
+    let req = FreeFallRequest {
+        variety: a.variety.variety().key().to_string(),
+        plate: plate_name,
+        drop_height_mm: height,
+        vtk_every: a.vtk_every,
+        series_every: a.series_every,
+        checkpoint_every: a.checkpoint_every,
+        out: a.out.clone(),
+    };
+    drive(&req, a.threads, a.json, a.stop_after, None)
+}
+
+fn resume(a: ResumeArgs) -> Result<ExitCode, BadInput> {
+    let ck: RunCheckpoint = checkpoint::read(&a.checkpoint)
+        .map_err(|e| BadInput(format!("{}: {e}", a.checkpoint.display())))?;
+    let req = ck.run.clone();
+    drive(&req, a.threads, a.json, None, Some(ck))
+}
+
+fn free_fall_rig(req: &FreeFallRequest) -> Result<(FreeFall, f64), BadInput> {
+    let variety = chufa_seeds::by_key(&req.variety).ok_or_else(|| {
+        BadInput(format!(
+            "variety {:?} is not known (valid: jinong1, jinong2, jinong3)",
+            req.variety
+        ))
+    })?;
+    let plate = plate_from(&req.plate)?;
+    // The seed is the sphere of its mean dimensions' volume: the experiment measures the
+    // restitution of the contact, and a clump's spin after impact would mix in its shape.
+    let dims = variety.dimensions();
+    let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
+    let seed: Clump = Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED);
+    let ff = FreeFall::new(variety, plate, req.drop_height_mm, seed, 1e-5)
+        .map_err(|e| BadInput(e.to_string()))?;
+    Ok((ff, d_eq))
+}
+
+/// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
+/// from `resume`.
+fn drive(
+    req: &FreeFallRequest,
+    n_threads: usize,
+    json_out: bool,
+    stop_after: Option<u64>,
+    resume: Option<RunCheckpoint>,
+) -> Result<ExitCode, BadInput> {
+    if n_threads == 0 || n_threads > 256 {
+        return Err(BadInput(format!(
+            "--threads {n_threads} is outside 1..=256"
+        )));
+    }
+    let (mut ff, d_eq) = free_fall_rig(req)?;
+    let variety = ff.variety;
+    let input_e = variety.surface_restitution(ff.plate);
+    let threads = Threads::new(n_threads).map_err(BadInput)?;
+    let mut files = match &req.out {
+        Some(dir) => {
+            let f = RunFiles::new(dir, &ff, req.vtk_every, req.series_every)
+                .map_err(|e| BadInput(format!("--out {}: {e}", dir.display())))?;
+            Some(match &resume {
+                Some(ck) => f.resume(ck.files.clone()),
+                None => f,
+            })
+        }
         None => None,
     };
+    if let Some(ck) = &resume {
+        ff.load_state(&ck.rig_state)
+            .map_err(|e| BadInput(format!("checkpoint: {e}")))?;
+    }
+    let interrupt = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, Arc::clone(&interrupt));
+    }
     let mut io_error = None;
-    let result = execute(&mut ff, &PaperModel::default(), &threads, |w, rig| {
-        if let Some(f) = files.as_mut() {
-            if let Err(e) = f.observe(w, rig) {
-                io_error = Some(e);
+    let mut interrupted_at = None;
+    let result = execute_from(
+        &mut ff,
+        &PaperModel::default(),
+        &threads,
+        resume.as_ref().map(|c| &c.world),
+        |w, rig| {
+            if let Some(f) = files.as_mut() {
+                if let Err(e) = f.observe(w, rig) {
+                    io_error = Some(e);
+                    return false;
+                }
+                let step = w.step_count();
+                let stop =
+                    interrupt.load(Ordering::Relaxed) || stop_after.is_some_and(|n| step >= n);
+                if stop
+                    || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0)
+                {
+                    let mut state = [0.0; chufa_core::MAX_RIG_STATE];
+                    let n = rig.save_state(&mut state);
+                    let ck = RunCheckpoint {
+                        chufa_version: env!("CARGO_PKG_VERSION").to_string(),
+                        run: req.clone(),
+                        world: checkpoint::WorldState::capture(w),
+                        rig_state: state[..n].to_vec(),
+                        files: f.state(),
+                    };
+                    if let Err(e) = checkpoint::write(&f.dir().join("checkpoint.bin"), &ck) {
+                        io_error = Some(e);
+                        return false;
+                    }
+                }
+                if stop {
+                    interrupted_at = Some(step);
+                    return false;
+                }
+            } else if interrupt.load(Ordering::Relaxed) {
+                interrupted_at = Some(w.step_count());
                 return false;
             }
-        }
-        true
-    });
+            true
+        },
+    );
     if let Some(e) = io_error {
         eprintln!("error: writing into --out: {e}");
         return Ok(ExitCode::from(3));
@@ -319,6 +444,16 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             return Ok(ExitCode::from(3));
         }
     };
+    if let Some(step) = interrupted_at {
+        match &req.out {
+            Some(dir) => eprintln!(
+                "interrupted at step {step}; resume with: chufa resume {}",
+                dir.join("checkpoint.bin").display()
+            ),
+            None => eprintln!("interrupted at step {step} (no --out DIR, so no checkpoint)"),
+        }
+        return Ok(ExitCode::from(130));
+    }
     let get = |k: &str| {
         out.outputs
             .iter()
@@ -330,20 +465,19 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         &out,
         &[
             ("variety", json!(variety.name()), ""),
-            ("plate", json!(plate_name), ""),
-            ("drop_height_mm", json!(height), "mm"),
+            ("plate", json!(req.plate), ""),
+            ("drop_height_mm", json!(req.drop_height_mm), "mm"),
             ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
             ("restitution_input", json!(input_e), "1"),
-            ("threads", json!(a.threads), ""),
         ],
     );
-    if let (Some(f), Some(dir)) = (&files, &a.out) {
+    if let (Some(f), Some(dir)) = (&files, &req.out) {
         if let Err(e) = f.finish(&j, "free-fall") {
             eprintln!("error: writing into --out {}: {e}", dir.display());
             return Ok(ExitCode::from(3));
         }
     }
-    if a.json {
+    if json_out {
         println!(
             "{}",
             serde_json::to_string_pretty(&j).expect("serialisable")
@@ -353,8 +487,8 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "free-fall: {} seed (sphere of the mean-dimension volume, d = {:.2} mm) dropped {} mm on {}",
             variety.name(),
             d_eq * 1e3,
-            height,
-            plate_name
+            req.drop_height_mm,
+            req.plate
         );
         println!(
             "  rebound height {:.2} mm, impact speed {:.3} m/s",
@@ -370,7 +504,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "  {} steps of {:.1e} s in {:.3} s wall time",
             out.steps, 1e-5, out.wall_time_s
         );
-        if let Some(dir) = &a.out {
+        if let Some(dir) = &req.out {
             println!(
                 "  files: {}/result.json, series.csv, series.svg, run.pvd (ParaView)",
                 dir.display()

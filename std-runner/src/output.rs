@@ -10,6 +10,15 @@ use chufa_core::{Rig, WallShape, World};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// What a checkpoint keeps of the files: the series rows and the frames written so far.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FilesState {
+    /// Series rows (time first).
+    pub rows: Vec<Vec<f64>>,
+    /// Frames: time and the two file names.
+    pub frames: Vec<(f64, String, String)>,
+}
+
 /// Collects samples and frames during a run.
 pub struct RunFiles {
     dir: PathBuf,
@@ -41,6 +50,26 @@ impl RunFiles {
             rows: Vec::new(),
             frames: Vec::new(),
         })
+    }
+
+    /// Continue collecting from a checkpoint's state.
+    pub fn resume(mut self, state: FilesState) -> Self {
+        self.rows = state.rows;
+        self.frames = state.frames;
+        self
+    }
+
+    /// The state a checkpoint keeps.
+    pub fn state(&self) -> FilesState {
+        FilesState {
+            rows: self.rows.clone(),
+            frames: self.frames.clone(),
+        }
+    }
+
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 
     /// Record the state after a step (and at the start, step 0).

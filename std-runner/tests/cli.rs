@@ -263,3 +263,54 @@ fn run_out_dir_holds_result_series_plot_and_paraview_files() {
     assert_eq!(one["outputs"], stdout["outputs"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn interrupted_run_resumes_to_the_uninterrupted_result() {
+    let base = std::env::temp_dir().join(format!("chufa-resume-{}", std::process::id()));
+    let (a, b) = (base.join("a"), base.join("b"));
+    let _ = std::fs::remove_dir_all(&base);
+    let full = chufa()
+        .args(["run", "--json", "--out"])
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert!(full.status.success());
+    // Stop in the middle of the impact (it starts near step 14,280).
+    let stopped = chufa()
+        .args(["run", "--json", "--stop-after", "14300", "--out"])
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert_eq!(stopped.status.code(), Some(130));
+    assert!(String::from_utf8_lossy(&stopped.stderr).contains("chufa resume"));
+    let resumed = chufa()
+        .arg("resume")
+        .arg(b.join("checkpoint.bin"))
+        .args(["--json", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let j = |o: &[u8]| serde_json::from_slice::<serde_json::Value>(o).unwrap();
+    let (x, y) = (j(&full.stdout), j(&resumed.stdout));
+    assert_eq!(x["outputs"], y["outputs"]);
+    assert_eq!(x["steps"], y["steps"]);
+    for f in ["series.csv", "run.pvd"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let bad = chufa()
+        .arg("resume")
+        .arg(a.join("series.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("not a chufa checkpoint"));
+    let _ = std::fs::remove_dir_all(&base);
+}

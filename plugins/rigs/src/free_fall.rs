@@ -198,6 +198,41 @@ impl Rig for FreeFall {
             *v = x;
         }
     }
+    fn save_state(&self, out: &mut [f64]) -> usize {
+        let phase = match self.phase {
+            Phase::Fall => 0.0,
+            Phase::Contact => 1.0,
+            Phase::Rebound => 2.0,
+            Phase::Done => 3.0,
+        };
+        let state = [phase, self.lowest_offset, self.apex, self.impact_speed];
+        out[..4].copy_from_slice(&state);
+        4
+    }
+    fn load_state(&mut self, state: &[f64]) -> Result<(), Error> {
+        let bad = ParamError {
+            field: "free-fall state",
+            value: state.len() as f64,
+            range: "4 values",
+        };
+        let [phase, lowest, apex, speed] = <[f64; 4]>::try_from(state).map_err(|_| bad)?;
+        self.phase = match phase as u8 {
+            0 => Phase::Fall,
+            1 => Phase::Contact,
+            2 => Phase::Rebound,
+            3 => Phase::Done,
+            _ => {
+                return Err(ParamError {
+                    field: "free-fall phase",
+                    value: phase,
+                    range: "0..=3",
+                }
+                .into());
+            }
+        };
+        (self.lowest_offset, self.apex, self.impact_speed) = (lowest, apex, speed);
+        Ok(())
+    }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         // Fall and rebound take at most 2 √(2H/g) plus a margin.
         let t = 2.0 * libm::sqrt(2.0 * self.drop_height_mm * 1e-3 / 9.81) + 0.05;
