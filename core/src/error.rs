@@ -95,6 +95,15 @@ pub enum Partner {
     Wall(u16),
 }
 
+impl fmt::Display for Partner {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Partner::Sphere(j) => write!(f, "sphere {j}"),
+            Partner::Wall(w) => write!(f, "wall {w}"),
+        }
+    }
+}
+
 /// Why a time step failed. The world is left in the state of the failed step, for inspection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepError {
@@ -142,7 +151,7 @@ impl fmt::Display for StepError {
                 step,
             } => write!(
                 f,
-                "sphere {sphere} overlaps {partner:?} by {:.1} % of its radius at step {step}",
+                "sphere {sphere} overlaps {partner} by {:.1} % of its radius at step {step}",
                 fraction * 100.0
             ),
             StepError::Capacity { what, capacity } => {

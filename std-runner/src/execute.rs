@@ -36,6 +36,8 @@ pub enum RunError {
     Step {
         /// What happened.
         error: StepError,
+        /// Simulated time when it failed, s.
+        time_s: f64,
         /// Time step used, s.
         dt: f64,
         /// Rayleigh time step, s.
@@ -50,11 +52,12 @@ impl std::fmt::Display for RunError {
             RunError::Resume(e) => write!(f, "cannot resume: {e}"),
             RunError::Step {
                 error,
+                time_s,
                 dt,
                 rayleigh_time_step_s,
             } => write!(
                 f,
-                "simulation failed: {error} (time step {dt:.3e} s = {:.0} % of the Rayleigh step {rayleigh_time_step_s:.3e} s)",
+                "simulation failed: {error}, t = {time_s:.6} s (time step {dt:.3e} s = {:.0} % of the Rayleigh step {rayleigh_time_step_s:.3e} s)",
                 100.0 * dt / rayleigh_time_step_s
             ),
         }
@@ -112,6 +115,7 @@ pub fn execute_from<R: Rig + Send, M: ContactModel>(
         threads.install(|| run_rig(rig, &mut world, model, &mut (), threads, max, &mut on_step));
     let steps = result.map_err(|error| RunError::Step {
         error,
+        time_s: world.time(),
         dt: world.config().dt,
         rayleigh_time_step_s: world.rayleigh_time_step(),
     })?;

@@ -9,6 +9,7 @@ pub mod execute;
 pub mod files;
 pub mod output;
 pub mod parallel;
+pub mod params;
 pub mod seeds_cli;
 pub mod storage;
 

@@ -6,6 +6,7 @@ use chufa::bench::{self, BenchOptions};
 use chufa::checkpoint;
 use chufa::output::{FilesState, RunFiles};
 use chufa::parallel::Threads;
+use chufa::params::{self, Kind, Spec};
 use chufa::seeds_cli::{self, Builder};
 use chufa::{Outcome, execute_from, files};
 use chufa_contact::PaperModel;
@@ -35,8 +36,14 @@ struct Cli {
 enum Command {
     /// Run a rig (default: free-fall of Jinong 1 on steel).
     Run(RunArgs),
-    /// List the rigs with their parameters and outputs.
-    Rigs,
+    /// List the rigs with their parameters, defaults, units and outputs.
+    Rigs {
+        /// One rig.
+        rig: Option<String>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Continue an interrupted run from its checkpoint.
     Resume(ResumeArgs),
     /// The settled-box reference benchmark (the LAMMPS peer problem): settle, then time.
@@ -129,9 +136,12 @@ struct RunArgs {
     /// Seed variety.
     #[arg(long, value_enum, default_value_t = VarietyArg::Jinong1)]
     variety: VarietyArg,
-    /// Set a rig parameter, KEY=VALUE (repeatable).
+    /// Set a rig parameter, KEY=VALUE (repeatable; overrides --config). See `chufa rigs RIG`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// A TOML file of rig parameters (the keys --set takes; dotted keys may be tables).
+    #[arg(long, value_name = "FILE")]
+    config: Option<std::path::PathBuf>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     json: bool,
@@ -222,10 +232,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => run(RunArgs::parse_from(["run"])),
         Some(Command::Run(a)) => run(a),
-        Some(Command::Rigs) => {
-            rigs();
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Rigs { rig, json }) => rigs(rig.as_deref(), json),
         Some(Command::Bench(a)) => bench_cmd(a),
         Some(Command::Resume(a)) => resume(a),
         Some(Command::Varieties { json }) => {
@@ -263,19 +270,11 @@ fn plate_from(name: &str) -> Result<Surface, BadInput> {
         })
 }
 
-fn parse_f64(key: &str, v: &str) -> Result<f64, BadInput> {
-    v.parse::<f64>()
-        .ok()
-        .filter(|x| x.is_finite())
-        .ok_or_else(|| BadInput(format!("{key} = {v:?} is not a finite number")))
-}
-
 /// What a run was asked to do: everything a checkpoint needs to rebuild the rig.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FreeFallRequest {
     variety: String,
-    plate: String,
-    drop_height_mm: f64,
+    params: std::collections::BTreeMap<String, params::Param>,
     vtk_every: u64,
     series_every: u64,
     checkpoint_every: u64,
@@ -284,6 +283,68 @@ struct FreeFallRequest {
 
 type RunCheckpoint = checkpoint::Checkpoint<FreeFallRequest, FilesState>;
 
+const fn number(min: f64, open_min: bool, max: f64, open_max: bool) -> Kind {
+    Kind::Number {
+        min,
+        open_min,
+        max,
+        open_max,
+    }
+}
+
+/// The free-fall rig's parameters.
+const FREE_FALL: &[Spec] = &[
+    Spec {
+        key: "drop_height_mm",
+        unit: "mm",
+        default: "100",
+        kind: number(0.0, true, 5000.0, false),
+        doc: "release height of the seed's lowest point above the plate",
+    },
+    Spec {
+        key: "plate",
+        unit: "",
+        default: "steel",
+        kind: Kind::Choice(&["steel", "pmma", "copper"]),
+        doc: "plate material",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "1e-5",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (must be below the Rayleigh time step)",
+    },
+    Spec {
+        key: "seed_plate.restitution",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, true, 1.0, false),
+        doc: "seed-plate restitution (measured: Table 4)",
+    },
+    Spec {
+        key: "seed_plate.static_friction",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, false, f64::INFINITY, false),
+        doc: "seed-plate static friction (measured: Table 5)",
+    },
+    Spec {
+        key: "seed.youngs_modulus_pa",
+        unit: "Pa",
+        default: "measured",
+        kind: number(0.0, true, f64::INFINITY, false),
+        doc: "seed Young's modulus (measured: compression test)",
+    },
+    Spec {
+        key: "seed.poisson_ratio",
+        unit: "1",
+        default: "measured",
+        kind: number(-1.0, true, 0.5, true),
+        doc: "seed Poisson ratio (measured: 0.4, assumed by the paper)",
+    },
+];
+
 fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let rig = a.rig.as_deref().unwrap_or("free-fall");
     if rig != "free-fall" {
@@ -291,21 +352,15 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "unknown rig {rig:?} (valid: free-fall; `chufa bench` runs the settled box)"
         )));
     }
-    let (mut height, mut plate_name) = (100.0, "steel".to_string());
-    for kv in &a.set {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| BadInput(format!("--set {kv:?}: expected KEY=VALUE")))?;
-        match k {
-            "drop_height_mm" => height = parse_f64(k, v)?,
-            "plate" => plate_name = v.to_string(),
-            _ => {
-                return Err(BadInput(format!(
-                    "unknown parameter {k:?} for free-fall (valid: drop_height_mm, plate)"
-                )));
-            }
-        }
-    }
+    let config = match &a.config {
+        Some(path) => Some(
+            std::fs::read_to_string(path)
+                .map_err(|e| BadInput(format!("--config {}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+    let values =
+        params::resolve(FREE_FALL, "free-fall", config.as_deref(), &a.set).map_err(BadInput)?;
     if a.series_every == 0 {
         return Err(BadInput(
             "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
@@ -316,8 +371,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     }
     let req = FreeFallRequest {
         variety: a.variety.variety().key().to_string(),
-        plate: plate_name,
-        drop_height_mm: height,
+        params: values,
         vtk_every: a.vtk_every,
         series_every: a.series_every,
         checkpoint_every: a.checkpoint_every,
@@ -340,14 +394,33 @@ fn free_fall_rig(req: &FreeFallRequest) -> Result<(FreeFall, f64), BadInput> {
             req.variety
         ))
     })?;
-    let plate = plate_from(&req.plate)?;
+    let plate = plate_from(params::word(&req.params, "plate").unwrap_or("steel"))?;
     // The seed is the sphere of its mean dimensions' volume: the experiment measures the
     // restitution of the contact, and a clump's spin after impact would mix in its shape.
     let dims = variety.dimensions();
     let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
     let seed: Clump = Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED);
-    let ff = FreeFall::new(variety, plate, req.drop_height_mm, seed, 1e-5)
-        .map_err(|e| BadInput(e.to_string()))?;
+    let n = |k: &str| params::number(&req.params, k);
+    let height = n("drop_height_mm").unwrap_or(100.0);
+    let dt = n("dt_s").unwrap_or(1e-5);
+    let mut ff =
+        FreeFall::new(variety, plate, height, seed, dt).map_err(|e| BadInput(e.to_string()))?;
+    ff.overrides = chufa_rigs::Overrides {
+        restitution: n("seed_plate.restitution"),
+        static_friction: n("seed_plate.static_friction"),
+        youngs_modulus: n("seed.youngs_modulus_pa"),
+        poisson_ratio: n("seed.poisson_ratio"),
+    };
+    // Every check before any simulation: the materials, and the time step against the Rayleigh
+    // limit of the seed.
+    let mats = ff.materials().map_err(|e| BadInput(e.to_string()))?;
+    let seed_m = mats.material(materials::SEED).expect("seed material");
+    let limit = chufa_core::timestep::rayleigh_time_step(0.5 * d_eq, seed_m);
+    if dt > limit {
+        return Err(BadInput(format!(
+            "dt_s = {dt:e} is above the stable limit: the Rayleigh time step of this seed is {limit:.3e} s (EDEM recommends 20-40 % of it)"
+        )));
+    }
     Ok((ff, d_eq))
 }
 
@@ -367,7 +440,12 @@ fn drive(
     }
     let (mut ff, d_eq) = free_fall_rig(req)?;
     let variety = ff.variety;
-    let input_e = variety.surface_restitution(ff.plate);
+    let input_e = ff
+        .materials()
+        .ok()
+        .and_then(|t| t.interaction(materials::SEED, ff.plate.material()))
+        .map(|i| i.restitution)
+        .unwrap_or(f64::NAN);
     let threads = Threads::new(n_threads).map_err(BadInput)?;
     let mut files = match &req.out {
         Some(dir) => {
@@ -461,16 +539,26 @@ fn drive(
             .map(|x| x.1)
             .unwrap_or(f64::NAN)
     };
-    let j = run_json(
-        &out,
-        &[
-            ("variety", json!(variety.name()), ""),
-            ("plate", json!(req.plate), ""),
-            ("drop_height_mm", json!(req.drop_height_mm), "mm"),
-            ("seed_diameter_mm", json!(d_eq * 1e3), "mm"),
-            ("restitution_input", json!(input_e), "1"),
-        ],
-    );
+    let mats = ff.materials().map_err(|e| BadInput(e.to_string()))?;
+    let seed_m = *mats.material(materials::SEED).expect("seed material");
+    let pair = mats
+        .interaction(materials::SEED, ff.plate.material())
+        .expect("pair");
+    let mut resolved: Vec<(&str, Value, &str)> = vec![("variety", json!(variety.key()), "")];
+    for spec in FREE_FALL {
+        let value = match (spec.key, req.params.get(spec.key)) {
+            (_, Some(params::Param::Number(x))) => json!(x),
+            (_, Some(params::Param::Word(w))) => json!(w),
+            ("seed_plate.restitution", _) => json!(pair.restitution),
+            ("seed_plate.static_friction", _) => json!(pair.static_friction),
+            ("seed.youngs_modulus_pa", _) => json!(seed_m.youngs_modulus),
+            ("seed.poisson_ratio", _) => json!(seed_m.poisson_ratio),
+            _ => Value::Null,
+        };
+        resolved.push((spec.key, value, spec.unit));
+    }
+    resolved.push(("seed_diameter_mm", json!(d_eq * 1e3), "mm"));
+    let j = run_json(&out, &resolved);
     if let (Some(f), Some(dir)) = (&files, &req.out) {
         if let Err(e) = f.finish(&j, "free-fall") {
             eprintln!("error: writing into --out {}: {e}", dir.display());
@@ -487,8 +575,8 @@ fn drive(
             "free-fall: {} seed (sphere of the mean-dimension volume, d = {:.2} mm) dropped {} mm on {}",
             variety.name(),
             d_eq * 1e3,
-            req.drop_height_mm,
-            req.plate
+            ff.drop_height_mm,
+            ff.plate.key()
         );
         println!(
             "  rebound height {:.2} mm, impact speed {:.3} m/s",
@@ -496,7 +584,7 @@ fn drive(
             get("impact_speed_m_s")
         );
         println!(
-            "  restitution sqrt(h/H) = {:.4}   (model input and paper Table 4: {:.2})",
+            "  restitution sqrt(h/H) = {:.4}   (model input: {:.2}; paper Table 4 for this pair)",
             get("restitution"),
             input_e
         );
@@ -536,13 +624,74 @@ fn run_json(out: &Outcome, params: &[(&str, Value, &str)]) -> Value {
     })
 }
 
-fn rigs() {
-    println!("free-fall     a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)");
-    println!(
-        "  parameters: drop_height_mm (mm, default 100, (0, 5000]), plate (steel|pmma|copper, default steel)"
-    );
-    println!("  outputs:    restitution (1), rebound_height_mm (mm), impact_speed_m_s (m/s)");
-    println!("settled-box   the LAMMPS reference problem, run by `chufa bench`");
+fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
+    let probe = free_fall_rig(&FreeFallRequest {
+        variety: "jinong1".into(),
+        params: params::resolve(FREE_FALL, "free-fall", None, &[]).map_err(BadInput)?,
+        vtk_every: 0,
+        series_every: 1,
+        checkpoint_every: 0,
+        out: None,
+    })?
+    .0;
+    let outputs = |o: &[chufa_core::OutputSpec]| -> Value {
+        Value::Array(
+            o.iter()
+                .map(|o| json!({"key": o.key, "unit": o.unit, "doc": o.doc}))
+                .collect(),
+        )
+    };
+    let all = vec![
+        json!({"rig": "free-fall", "doc": "a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)",
+            "parameters": params::describe(FREE_FALL), "outputs": outputs(probe.outputs()), "series": outputs(probe.series())}),
+        json!({"rig": "settled-box", "doc": "the LAMMPS reference problem; run it with `chufa bench`",
+            "parameters": [], "outputs": outputs(chufa_rigs::SettledBox::new(1, chufa_rigs::Particle::Sphere, 1).outputs()), "series": []}),
+    ];
+    let chosen: Vec<&Value> = match which {
+        None => all.iter().collect(),
+        Some(name) => {
+            let r: Vec<&Value> = all.iter().filter(|r| r["rig"] == name).collect();
+            if r.is_empty() {
+                return Err(BadInput(format!(
+                    "unknown rig {name:?} (valid: free-fall, settled-box)"
+                )));
+            }
+            r
+        }
+    };
+    if json_out {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&chosen).expect("serialisable")
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    for r in chosen {
+        println!(
+            "{}: {}",
+            r["rig"].as_str().unwrap_or(""),
+            r["doc"].as_str().unwrap_or("")
+        );
+        for p in r["parameters"].as_array().into_iter().flatten() {
+            println!(
+                "  --set {}=…  [{}] default {}, valid {}  — {}",
+                p["key"].as_str().unwrap_or(""),
+                p["unit"].as_str().unwrap_or(""),
+                p["default"].as_str().unwrap_or(""),
+                p["valid"].as_str().unwrap_or(""),
+                p["doc"].as_str().unwrap_or("")
+            );
+        }
+        for o in r["outputs"].as_array().into_iter().flatten() {
+            println!(
+                "  output {} [{}] — {}",
+                o["key"].as_str().unwrap_or(""),
+                o["unit"].as_str().unwrap_or(""),
+                o["doc"].as_str().unwrap_or("")
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {

@@ -34,7 +34,7 @@ fn bad_input_exits_2_and_names_the_field() {
         (vec!["run", "no-such-rig"], "unknown rig"),
         (vec!["run", "--set", "drop_height_mm=-5"], "drop_height_mm"),
         (vec!["run", "--set", "plate=wood"], "plate"),
-        (vec!["run", "--set", "height=5"], "valid: drop_height_mm"),
+        (vec!["run", "--set", "height=5"], "closest: "),
         (vec!["bench", "--threads", "0"], "--threads"),
     ] {
         let out = chufa().args(&args).output().unwrap();
@@ -313,4 +313,85 @@ fn interrupted_run_resumes_to_the_uninterrupted_result() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a chufa checkpoint"));
     let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn every_class_of_bad_input_exits_2_before_simulating() {
+    let cfg = std::env::temp_dir().join(format!("chufa-cfg-{}.toml", std::process::id()));
+    std::fs::write(&cfg, "plate = [1, 2]\n").unwrap();
+    let cfg_arg = cfg.to_string_lossy().to_string();
+    for (args, needle) in [
+        (
+            vec!["run", "--set", "drop_hieght_mm=5"],
+            "closest: drop_height_mm",
+        ),
+        (
+            vec!["run", "--set", "seed_plate.restitution=0"],
+            "seed_plate.restitution = 0 is outside the valid range (0, 1]",
+        ),
+        (
+            vec!["run", "--set", "seed_plate.static_friction=-0.1"],
+            "[0, inf)",
+        ),
+        (
+            vec!["run", "--set", "seed.youngs_modulus_pa=-5e6"],
+            "seed.youngs_modulus_pa = -5000000",
+        ),
+        (vec!["run", "--set", "seed.poisson_ratio=0.5"], "(-1, 0.5)"),
+        (
+            vec![
+                "run",
+                "--set",
+                "dt_s=1.4e-4",
+                "--set",
+                "seed.youngs_modulus_pa=1e9",
+            ],
+            "Rayleigh time step of this seed is",
+        ),
+        (
+            vec!["run", "--set", "drop_height_mm=abc"],
+            "is not a number",
+        ),
+        (vec!["run", "--config", &cfg_arg], "wrong type"),
+        (
+            vec!["run", "--config", "/no/such/file.toml"],
+            "--config /no/such/file.toml",
+        ),
+        (vec!["run", "--stop-after", "10"], "need --out DIR"),
+    ] {
+        let out = chufa().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(
+            out.stdout.is_empty(),
+            "{args:?}: nothing runs before validation"
+        );
+    }
+    let _ = std::fs::remove_file(&cfg);
+}
+
+#[test]
+fn a_blow_up_exits_3_with_a_diagnosis() {
+    // A seed of 0.1 MPa dropped 100 mm overlaps the plate by more than the 20 % guard.
+    let out = chufa()
+        .args([
+            "run",
+            "--set",
+            "seed.youngs_modulus_pa=1e5",
+            "--set",
+            "dt_s=2e-5",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "sphere 0 overlaps wall 0",
+        "of its radius at step",
+        "t = ",
+        "Rayleigh step",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
 }

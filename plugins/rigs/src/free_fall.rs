@@ -3,8 +3,8 @@
 
 use chufa_core::glam::DVec3;
 use chufa_core::{
-    BodyDesc, Clump, Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, World,
-    WorldConfig,
+    BodyDesc, Clump, Control, Error, Interaction, Material, MaterialTable, OutputSpec, ParamError,
+    Rig, Wall, World, WorldConfig,
 };
 use chufa_seeds::{ParameterSet, Surface, Variety, material_table};
 
@@ -15,6 +15,19 @@ enum Phase {
     Contact,
     Rebound,
     Done,
+}
+
+/// Values that replace the variety's measured data in a free-fall run (`None`: measured).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Seed–plate restitution.
+    pub restitution: Option<f64>,
+    /// Seed–plate static friction.
+    pub static_friction: Option<f64>,
+    /// Seed Young's modulus, Pa.
+    pub youngs_modulus: Option<f64>,
+    /// Seed Poisson ratio.
+    pub poisson_ratio: Option<f64>,
 }
 
 /// A single seed dropped on a plate.
@@ -30,6 +43,8 @@ pub struct FreeFall {
     pub seed: Clump,
     /// Time step, s.
     pub dt: f64,
+    /// Values replacing the variety's measured ones.
+    pub overrides: Overrides,
     phase: Phase,
     lowest_offset: f64,
     apex: f64,
@@ -94,6 +109,7 @@ impl FreeFall {
             drop_height_mm,
             seed,
             dt,
+            overrides: Overrides::default(),
             phase: Phase::Fall,
             lowest_offset: 0.0,
             apex: 0.0,
@@ -119,7 +135,29 @@ impl Rig for FreeFall {
     }
     /// The measured material table of the variety (free fall reproduces its own experiment).
     fn materials(&self) -> Result<MaterialTable, Error> {
-        material_table(self.variety, ParameterSet::Measured)
+        let mut t = material_table(self.variety, ParameterSet::Measured)?;
+        let o = self.overrides;
+        let seed = chufa_contact::materials::SEED;
+        if o.youngs_modulus.is_some() || o.poisson_ratio.is_some() {
+            let m = *t.material(seed).expect("the seed is in the table");
+            let m = Material::new(
+                o.youngs_modulus.unwrap_or(m.youngs_modulus),
+                o.poisson_ratio.unwrap_or(m.poisson_ratio),
+                m.density,
+            )?;
+            t.set_material(seed, m)?;
+        }
+        if o.restitution.is_some() || o.static_friction.is_some() {
+            let plate = self.plate.material();
+            let i = t.interaction(seed, plate).expect("the pair is set");
+            let i = Interaction::new(
+                o.restitution.unwrap_or(i.restitution),
+                o.static_friction.unwrap_or(i.static_friction),
+                i.rolling_friction,
+            )?;
+            t.set_pair(seed, plate, i)?;
+        }
+        Ok(t)
     }
     fn config(&self) -> WorldConfig {
         let h = self.drop_height_mm * 1e-3;

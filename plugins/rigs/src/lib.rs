@@ -11,6 +11,6 @@ pub mod free_fall;
 pub mod settled_box;
 pub mod splitmix;
 
-pub use free_fall::FreeFall;
+pub use free_fall::{FreeFall, Overrides};
 pub use settled_box::{Particle, SettledBox};
 pub use splitmix::SplitMix64;

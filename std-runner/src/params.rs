@@ -1,0 +1,310 @@
+//! Rig parameters as users address them: a table of keys with units, defaults and valid ranges,
+//! filled from a TOML config file and then from `--set KEY=VALUE` flags (flags win), and checked
+//! before any simulation. Unknown keys get the closest valid names; bad values get the field, the
+//! value and the valid range.
+
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+
+/// The kind and valid values of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A number in `[min, max]` (`open_min`: min excluded).
+    Number {
+        /// Lower bound.
+        min: f64,
+        /// Whether the lower bound is excluded.
+        open_min: bool,
+        /// Upper bound.
+        max: f64,
+        /// Whether the upper bound is excluded.
+        open_max: bool,
+    },
+    /// One of these words.
+    Choice(&'static [&'static str]),
+}
+
+/// One parameter of a rig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spec {
+    /// Key as `--set` and the config file spell it.
+    pub key: &'static str,
+    /// Unit ("" for words, "1" for dimensionless).
+    pub unit: &'static str,
+    /// Default as text (`"measured"` where the variety's data decide).
+    pub default: &'static str,
+    /// Valid values.
+    pub kind: Kind,
+    /// One line on what it is.
+    pub doc: &'static str,
+}
+
+/// A resolved parameter value.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Param {
+    /// A number.
+    Number(f64),
+    /// A word.
+    Word(String),
+    /// Left to the variety's measured data.
+    Default,
+}
+
+impl Spec {
+    /// The range as a user reads it.
+    pub fn range(&self) -> String {
+        match self.kind {
+            Kind::Number {
+                min,
+                open_min,
+                max,
+                open_max,
+            } => {
+                let hi = if max.is_infinite() {
+                    "inf)".to_string()
+                } else if open_max {
+                    format!("{max})")
+                } else {
+                    format!("{max}]")
+                };
+                format!("{}{min}, {hi}", if open_min { "(" } else { "[" })
+            }
+            Kind::Choice(c) => c.join(" | "),
+        }
+    }
+
+    fn parse(&self, text: &str) -> Result<Param, String> {
+        if text == "measured" && self.default == "measured" {
+            return Ok(Param::Default);
+        }
+        match self.kind {
+            Kind::Number {
+                min,
+                open_min,
+                max,
+                open_max,
+            } => {
+                let x: f64 = text.trim().parse().map_err(|_| {
+                    format!(
+                        "{} = {text:?} is not a number (valid: {} {})",
+                        self.key,
+                        self.range(),
+                        self.unit
+                    )
+                })?;
+                let low_ok = if open_min { x > min } else { x >= min };
+                let high_ok = if open_max { x < max } else { x <= max };
+                if !(x.is_finite() && low_ok && high_ok) {
+                    return Err(format!(
+                        "{} = {x} is outside the valid range {} {}",
+                        self.key,
+                        self.range(),
+                        self.unit
+                    ));
+                }
+                Ok(Param::Number(x))
+            }
+            Kind::Choice(c) => {
+                if c.contains(&text) {
+                    Ok(Param::Word(text.to_string()))
+                } else {
+                    Err(format!(
+                        "{} = {text:?} is not valid (valid: {})",
+                        self.key,
+                        self.range()
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// Edit distance, for "did you mean".
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for j in 0..b.len() {
+            let cur = row[j + 1];
+            row[j + 1] = (row[j + 1] + 1)
+                .min(row[j] + 1)
+                .min(prev + (ca != b[j]) as usize);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+fn unknown(specs: &[Spec], key: &str, rig: &str) -> String {
+    let mut names: Vec<(usize, &str)> = specs
+        .iter()
+        .map(|s| (distance(key, s.key), s.key))
+        .collect();
+    names.sort();
+    let close: Vec<&str> = names.iter().take(3).map(|(_, k)| *k).collect();
+    format!(
+        "unknown parameter {key:?} for {rig} (closest: {}; all: `chufa rigs {rig}`)",
+        close.join(", ")
+    )
+}
+
+/// Flatten a TOML table into dotted keys with text values.
+fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String)>) -> Result<(), String> {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(inner) => flatten(&key, inner, out)?,
+            toml::Value::String(s) => out.push((key, s.clone())),
+            toml::Value::Integer(i) => out.push((key, i.to_string())),
+            toml::Value::Float(f) => out.push((key, f.to_string())),
+            other => {
+                return Err(format!(
+                    "{key} = {other} has the wrong type (a number or a word)"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Resolve parameters: defaults, then the config file's table, then `--set` flags.
+pub fn resolve(
+    specs: &[Spec],
+    rig: &str,
+    config: Option<&str>,
+    sets: &[String],
+) -> Result<BTreeMap<String, Param>, String> {
+    let mut values: BTreeMap<String, Param> = BTreeMap::new();
+    for s in specs {
+        values.insert(
+            s.key.to_string(),
+            if s.default == "measured" {
+                Param::Default
+            } else {
+                s.parse(s.default)?
+            },
+        );
+    }
+    let mut given: Vec<(String, String)> = Vec::new();
+    if let Some(text) = config {
+        let t: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| format!("config file: {}", e.to_string().trim()))?;
+        flatten("", &t, &mut given)?;
+    }
+    for kv in sets {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--set {kv:?}: expected KEY=VALUE"))?;
+        given.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    for (k, v) in given {
+        let spec = specs
+            .iter()
+            .find(|s| s.key == k)
+            .ok_or_else(|| unknown(specs, &k, rig))?;
+        values.insert(k, spec.parse(&v)?);
+    }
+    Ok(values)
+}
+
+/// Number of a resolved parameter (`None` for "measured").
+pub fn number(values: &BTreeMap<String, Param>, key: &str) -> Option<f64> {
+    match values.get(key) {
+        Some(Param::Number(x)) => Some(*x),
+        _ => None,
+    }
+}
+
+/// Word of a resolved parameter.
+pub fn word<'a>(values: &'a BTreeMap<String, Param>, key: &str) -> Option<&'a str> {
+    match values.get(key) {
+        Some(Param::Word(w)) => Some(w),
+        _ => None,
+    }
+}
+
+/// The table of a rig as JSON (for `chufa rigs --json`) and text.
+pub fn describe(specs: &[Spec]) -> Value {
+    Value::Array(
+        specs
+            .iter()
+            .map(|s| json!({"key": s.key, "unit": s.unit, "default": s.default, "valid": s.range(), "doc": s.doc}))
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPECS: &[Spec] = &[
+        Spec {
+            key: "drop_height_mm",
+            unit: "mm",
+            default: "100",
+            kind: Kind::Number {
+                min: 0.0,
+                open_min: true,
+                max: 5000.0,
+                open_max: false,
+            },
+            doc: "",
+        },
+        Spec {
+            key: "plate",
+            unit: "",
+            default: "steel",
+            kind: Kind::Choice(&["steel", "pmma"]),
+            doc: "",
+        },
+        Spec {
+            key: "seed_plate.restitution",
+            unit: "1",
+            default: "measured",
+            kind: Kind::Number {
+                min: 0.0,
+                open_min: true,
+                max: 1.0,
+                open_max: false,
+            },
+            doc: "",
+        },
+    ];
+
+    #[test]
+    fn flags_override_the_config_and_errors_name_field_value_range() {
+        let v = resolve(
+            SPECS,
+            "free-fall",
+            Some("drop_height_mm = 50\n[seed_plate]\nrestitution = 0.5\n"),
+            &["drop_height_mm=70".into()],
+        )
+        .unwrap();
+        assert_eq!(number(&v, "drop_height_mm"), Some(70.0));
+        assert_eq!(number(&v, "seed_plate.restitution"), Some(0.5));
+        let e = resolve(SPECS, "free-fall", None, &["drop_hieght_mm=5".into()]).unwrap_err();
+        assert!(e.contains("closest: drop_height_mm"), "{e}");
+        let e = resolve(
+            SPECS,
+            "free-fall",
+            None,
+            &["seed_plate.restitution=1.5".into()],
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("seed_plate.restitution = 1.5") && e.contains("(0, 1]"),
+            "{e}"
+        );
+        let e = resolve(SPECS, "free-fall", Some("plate = 3\n"), &[]).unwrap_err();
+        assert!(e.contains("plate = \"3\" is not valid"), "{e}");
+        let e = resolve(SPECS, "free-fall", Some("plate = [1]\n"), &[]).unwrap_err();
+        assert!(e.contains("wrong type"), "{e}");
+    }
+}
