@@ -641,7 +641,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
                 .collect(),
         )
     };
-    let all = vec![
+    let all = [
         json!({"rig": "free-fall", "doc": "a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)",
             "parameters": params::describe(FREE_FALL), "outputs": outputs(probe.outputs()), "series": outputs(probe.series())}),
         json!({"rig": "settled-box", "doc": "the LAMMPS reference problem; run it with `chufa bench`",
