@@ -10,6 +10,7 @@ pub mod files;
 pub mod output;
 pub mod parallel;
 pub mod params;
+pub mod progress;
 pub mod seeds_cli;
 pub mod storage;
 

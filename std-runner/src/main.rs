@@ -16,7 +16,6 @@ use chufa_rigs::{FreeFall, Particle};
 use chufa_seeds::{Surface, Variety};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::{Value, json};
-use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -468,12 +467,14 @@ fn drive(
     }
     let mut io_error = None;
     let mut interrupted_at = None;
+    let bar = chufa::progress::Progress::new(ff.max_steps_hint(), json_out, "free-fall");
     let result = execute_from(
         &mut ff,
         &PaperModel::default(),
         &threads,
         resume.as_ref().map(|c| &c.world),
         |w, rig| {
+            bar.update(w.step_count(), w.time());
             if let Some(f) = files.as_mut() {
                 if let Err(e) = f.observe(w, rig) {
                     io_error = Some(e);
@@ -510,6 +511,7 @@ fn drive(
             true
         },
     );
+    bar.finish();
     if let Some(e) = io_error {
         eprintln!("error: writing into --out: {e}");
         return Ok(ExitCode::from(3));
@@ -730,7 +732,11 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             a.rolling_friction
         )));
     }
-    let tty = std::io::stderr().is_terminal() && !a.json;
+    let bar = chufa::progress::Progress::new(
+        opts.settle_steps,
+        a.json || a.trace_every.is_some(),
+        "settling",
+    );
     let trace = a.trace_every.filter(|&n| n > 0);
     let report = match bench::run(&opts, |done, w| {
         if let Some(n) = trace {
@@ -742,8 +748,8 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
                     w.stats().wall_contacts
                 );
             }
-        } else if tty && done % 5000 == 0 {
-            eprint!("\rsettling: {done}/{} steps", opts.settle_steps);
+        } else {
+            bar.update(done, w.time());
         }
     }) {
         Ok(r) => r,
@@ -752,9 +758,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             return Ok(ExitCode::from(3));
         }
     };
-    if tty {
-        eprintln!();
-    }
+    bar.finish();
     if a.json {
         println!("{}", serde_json::to_string(&report).expect("serialisable"));
     } else {
