@@ -103,6 +103,12 @@ struct PopulationArgs {
     json: bool,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+enum ProfileArg {
+    Paper,
+    Fast,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum BuilderArg {
     Paper,
@@ -135,6 +141,17 @@ struct RunArgs {
     /// Seed variety.
     #[arg(long, value_enum, default_value_t = VarietyArg::Jinong1)]
     variety: VarietyArg,
+    /// Spheres of the seed model: 1 is the sphere of the mean seed's volume; the paper's counts
+    /// (7/9/11, Jinong 2: 9/11/13) use its filling method.
+    #[arg(long, default_value_t = 1)]
+    spheres: usize,
+    /// Time step and rates: `paper` (5e-7 s as the paper) or `fast` (0.1 of the smallest
+    /// sphere's Rayleigh time step).
+    #[arg(long, value_enum, default_value_t = ProfileArg::Fast)]
+    profile: ProfileArg,
+    /// Random seed (the seed's release orientation for multi-sphere models).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Set a rig parameter, KEY=VALUE (repeatable; overrides --config). See `chufa rigs RIG`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -273,6 +290,9 @@ fn plate_from(name: &str) -> Result<Surface, BadInput> {
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FreeFallRequest {
     variety: String,
+    spheres: usize,
+    profile: ProfileArg,
+    seed: u64,
     params: std::collections::BTreeMap<String, params::Param>,
     vtk_every: u64,
     series_every: u64,
@@ -310,9 +330,9 @@ const FREE_FALL: &[Spec] = &[
     Spec {
         key: "dt_s",
         unit: "s",
-        default: "1e-5",
+        default: "auto",
         kind: number(0.0, true, 1e-3, false),
-        doc: "time step (must be below the Rayleigh time step)",
+        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
     },
     Spec {
         key: "seed_plate.restitution",
@@ -370,6 +390,9 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     }
     let req = FreeFallRequest {
         variety: a.variety.variety().key().to_string(),
+        spheres: a.spheres,
+        profile: a.profile,
+        seed: a.seed,
         params: values,
         vtk_every: a.vtk_every,
         series_every: a.series_every,
@@ -394,16 +417,47 @@ fn free_fall_rig(req: &FreeFallRequest) -> Result<(FreeFall, f64), BadInput> {
         ))
     })?;
     let plate = plate_from(params::word(&req.params, "plate").unwrap_or("steel"))?;
-    // The seed is the sphere of its mean dimensions' volume: the experiment measures the
-    // restitution of the contact, and a clump's spin after impact would mix in its shape.
+    // One sphere: the sphere of the mean seed's volume (the experiment measures the contact's
+    // restitution; a clump's spin after impact mixes its shape in). More: the paper's filling of
+    // the mean seed, released in a random orientation from `seed`.
     let dims = variety.dimensions();
     let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
-    let seed: Clump = Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED);
+    let (seed, orientation) = if req.spheres == 1 {
+        (
+            Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED),
+            chufa_core::glam::DQuat::IDENTITY,
+        )
+    } else {
+        let r = seeds_cli::build_shape(
+            variety,
+            req.spheres,
+            seeds_cli::Builder::Paper,
+            chufa_seeds::MassMode::Ellipsoid,
+        )
+        .map_err(|e| BadInput(format!("--spheres: {e} (1 gives the equivalent sphere)")))?;
+        let mut rng = chufa_rigs::SplitMix64::new(req.seed);
+        // Shoemake's uniform random rotation.
+        let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+        let tau = std::f64::consts::TAU;
+        let q = chufa_core::glam::DQuat::from_xyzw(
+            a * (tau * u2).sin(),
+            a * (tau * u2).cos(),
+            b * (tau * u3).sin(),
+            b * (tau * u3).cos(),
+        );
+        (r.clump, q.normalize())
+    };
     let n = |k: &str| params::number(&req.params, k);
     let height = n("drop_height_mm").unwrap_or(100.0);
-    let dt = n("dt_s").unwrap_or(1e-5);
+    let smallest = seed
+        .spheres
+        .iter()
+        .map(|s| s.radius)
+        .fold(f64::INFINITY, f64::min);
     let mut ff =
-        FreeFall::new(variety, plate, height, seed, dt).map_err(|e| BadInput(e.to_string()))?;
+        FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
+    ff.orientation = orientation;
     ff.overrides = chufa_rigs::Overrides {
         restitution: n("seed_plate.restitution"),
         static_friction: n("seed_plate.static_friction"),
@@ -414,7 +468,15 @@ fn free_fall_rig(req: &FreeFallRequest) -> Result<(FreeFall, f64), BadInput> {
     // limit of the seed.
     let mats = ff.materials().map_err(|e| BadInput(e.to_string()))?;
     let seed_m = mats.material(materials::SEED).expect("seed material");
-    let limit = chufa_core::timestep::rayleigh_time_step(0.5 * d_eq, seed_m);
+    let limit = chufa_core::timestep::rayleigh_time_step(smallest, seed_m);
+    // The fast profile's safety factor is 0.1: an impact then lasts about 22 steps and the
+    // measured restitution is 0.657 against the paper profile's 0.6495 (input 0.65); at 0.2 the
+    // contact is 11 steps and it is 0.634 (-2.4 %), outside the 2 % the rigs must recover.
+    let dt = n("dt_s").unwrap_or(match req.profile {
+        ProfileArg::Paper => 5e-7,
+        ProfileArg::Fast => 0.1 * limit,
+    });
+    ff.dt = dt;
     if dt > limit {
         return Err(BadInput(format!(
             "dt_s = {dt:e} is above the stable limit: the Rayleigh time step of this seed is {limit:.3e} s (EDEM recommends 20-40 % of it)"
@@ -560,6 +622,18 @@ fn drive(
         resolved.push((spec.key, value, spec.unit));
     }
     resolved.push(("seed_diameter_mm", json!(d_eq * 1e3), "mm"));
+    resolved.push(("spheres", json!(req.spheres), ""));
+    resolved.push((
+        "profile",
+        json!(format!("{:?}", req.profile).to_lowercase()),
+        "",
+    ));
+    resolved.push(("seed", json!(req.seed), ""));
+    for (k, v, _) in resolved.iter_mut() {
+        if *k == "dt_s" {
+            *v = json!(ff.dt);
+        }
+    }
     let j = run_json(&out, &resolved);
     if let (Some(f), Some(dir)) = (&files, &req.out) {
         if let Err(e) = f.finish(&j, "free-fall") {
@@ -591,8 +665,8 @@ fn drive(
             input_e
         );
         println!(
-            "  {} steps of {:.1e} s in {:.3} s wall time",
-            out.steps, 1e-5, out.wall_time_s
+            "  {} steps of {:.2e} s in {:.3} s wall time",
+            out.steps, ff.dt, out.wall_time_s
         );
         if let Some(dir) = &req.out {
             println!(
@@ -629,6 +703,9 @@ fn run_json(out: &Outcome, params: &[(&str, Value, &str)]) -> Value {
 fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
     let probe = free_fall_rig(&FreeFallRequest {
         variety: "jinong1".into(),
+        spheres: 1,
+        profile: ProfileArg::Fast,
+        seed: 1,
         params: params::resolve(FREE_FALL, "free-fall", None, &[]).map_err(BadInput)?,
         vtk_every: 0,
         series_every: 1,

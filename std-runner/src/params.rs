@@ -46,7 +46,7 @@ pub enum Param {
     Number(f64),
     /// A word.
     Word(String),
-    /// Left to the variety's measured data.
+    /// Left to the rig: the variety's measured data, or the profile's time step.
     Default,
 }
 
@@ -74,7 +74,7 @@ impl Spec {
     }
 
     fn parse(&self, text: &str) -> Result<Param, String> {
-        if text == "measured" && self.default == "measured" {
+        if text == self.default && KEYWORDS.contains(&text) {
             return Ok(Param::Default);
         }
         match self.kind {
@@ -118,6 +118,9 @@ impl Spec {
         }
     }
 }
+
+/// Defaults that leave the value to the rig (the variety's measured data, the profile's time step).
+pub const KEYWORDS: [&str; 2] = ["measured", "auto"];
 
 /// Edit distance, for "did you mean".
 fn distance(a: &str, b: &str) -> usize {
@@ -184,7 +187,7 @@ pub fn resolve(
     for s in specs {
         values.insert(
             s.key.to_string(),
-            if s.default == "measured" {
+            if KEYWORDS.contains(&s.default) {
                 Param::Default
             } else {
                 s.parse(s.default)?

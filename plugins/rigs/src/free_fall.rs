@@ -45,6 +45,8 @@ pub struct FreeFall {
     pub dt: f64,
     /// Values replacing the variety's measured ones.
     pub overrides: Overrides,
+    /// Orientation of the seed at release (real seeds fall in any orientation).
+    pub orientation: chufa_core::glam::DQuat,
     phase: Phase,
     lowest_offset: f64,
     apex: f64,
@@ -110,6 +112,7 @@ impl FreeFall {
             seed,
             dt,
             overrides: Overrides::default(),
+            orientation: chufa_core::glam::DQuat::IDENTITY,
             phase: Phase::Fall,
             lowest_offset: 0.0,
             apex: 0.0,
@@ -176,15 +179,18 @@ impl Rig for FreeFall {
         (1, self.seed.spheres.len())
     }
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
+        let q = self.orientation;
         self.lowest_offset = self
             .seed
             .spheres
             .iter()
-            .map(|s| s.offset.z - s.radius)
+            .map(|s| (q * s.offset).z - s.radius)
             .fold(f64::INFINITY, f64::min);
         let h = self.drop_height_mm * 1e-3;
         let pos = DVec3::new(0.0, 0.0, h - self.lowest_offset);
-        world.add_body(BodyDesc::at_rest(self.seed.view(), pos), &self.seed.spheres)?;
+        let mut desc = BodyDesc::at_rest(self.seed.view(), pos);
+        desc.orientation = q;
+        world.add_body(desc, &self.seed.spheres)?;
         world.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, self.plate.material()))?;
         self.phase = Phase::Fall;
         Ok(())
