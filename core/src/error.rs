@@ -53,6 +53,13 @@ pub enum Error {
     },
     /// A parameter is out of range.
     Param(ParamError),
+    /// Two materials of the table have no interaction (restitution, friction) set.
+    MissingInteraction {
+        /// First material.
+        a: u8,
+        /// Second material.
+        b: u8,
+    },
     /// A sphere or wall names a material index that the table does not hold.
     UnknownMaterial {
         /// The index given.
@@ -75,6 +82,12 @@ impl fmt::Display for Error {
                 write!(f, "capacity exceeded: {what} holds at most {capacity}")
             }
             Error::Param(p) => p.fmt(f),
+            Error::MissingInteraction { a, b } => {
+                write!(
+                    f,
+                    "materials {a} and {b} have no interaction set (set_pair)"
+                )
+            }
             Error::UnknownMaterial { index, count } => {
                 write!(
                     f,

@@ -91,12 +91,14 @@ impl WallShape {
             } => {
                 let d = p - center;
                 let h = d.dot(axis);
-                if h.abs() > half_length {
+                // Listed within `reach` of the open ends too, so that a sphere entering through an
+                // end is already listed; `in_extent` decides contact.
+                if h.abs() > half_length + reach {
                     return None;
                 }
                 let radial = d - h * axis;
                 let rho = radial.length();
-                if rho < 1e-300 {
+                if rho < 1e-300 || radius - rho <= -reach {
                     return None;
                 }
                 Some(WallProximity {
@@ -104,6 +106,20 @@ impl WallShape {
                     distance: radius - rho,
                 })
             }
+        }
+    }
+
+    /// Whether a sphere centred at `p` can touch the surface (a cylinder's open ends bound it).
+    #[inline]
+    pub fn in_extent(&self, p: DVec3) -> bool {
+        match *self {
+            WallShape::Cylinder {
+                center,
+                axis,
+                half_length,
+                ..
+            } => (p - center).dot(axis).abs() <= half_length,
+            _ => true,
         }
     }
 

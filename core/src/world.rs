@@ -65,12 +65,8 @@ impl WorldConfig {
             let ext = self.domain_max[k] - self.domain_min[k];
             check("domain extent", ext, ext > 0.0, "(0, inf) m")?;
         }
-        if !self.gravity.is_finite() {
-            return Err(ParamError {
-                field: "gravity",
-                value: f64::NAN,
-                range: "finite",
-            });
+        for k in 0..3 {
+            check("gravity", self.gravity[k], true, "finite")?;
         }
         Ok(())
     }
@@ -151,6 +147,9 @@ pub struct WallPair {
     pub point: DVec3,
     /// Torque on the sphere's body about its centre of mass, N m.
     pub torque: DVec3,
+    /// The model's pure couple on the sphere's body (rolling resistance), N m; the wall receives
+    /// its opposite.
+    pub couple: DVec3,
 }
 
 impl WallPair {
@@ -163,6 +162,7 @@ impl WallPair {
         force: DVec3::ZERO,
         point: DVec3::ZERO,
         torque: DVec3::ZERO,
+        couple: DVec3::ZERO,
     };
 }
 
@@ -420,11 +420,8 @@ impl<'a> World<'a> {
                 capacity: buffers.cells.len(),
             });
         }
-        if let Some((a, _)) = materials.missing_pair() {
-            return Err(Error::UnknownMaterial {
-                index: a as usize,
-                count: materials.len(),
-            });
+        if let Some((a, b)) = materials.missing_pair() {
+            return Err(Error::MissingInteraction { a, b });
         }
         Ok(World {
             buf: buffers,
@@ -468,22 +465,29 @@ impl<'a> World<'a> {
                 "(0, inf) kg m^2",
             )?;
         }
-        if !(desc.position.is_finite() && desc.velocity.is_finite()) {
-            return Err(ParamError {
-                field: "position",
-                value: f64::NAN,
-                range: "finite",
+        for (field, v) in [
+            ("position", desc.position),
+            ("velocity", desc.velocity),
+            ("angular_velocity", desc.angular_velocity),
+        ] {
+            for k in 0..3 {
+                check(field, v[k], true, "finite")?;
             }
-            .into());
         }
-        if spheres.is_empty() {
-            return Err(Error::Capacity {
-                what: "spheres per body (none given)",
-                capacity: 0,
-            });
-        }
+        let qlen = desc.orientation.length();
+        check(
+            "orientation (quaternion length)",
+            qlen,
+            qlen > 1e-12,
+            "finite and non-zero",
+        )?;
+        let n = spheres.len() as f64;
+        check("spheres (count)", n, n >= 1.0, "at least 1")?;
         for s in spheres {
             check("radius", s.radius, s.radius > 0.0, "(0, inf) m")?;
+            for k in 0..3 {
+                check("sphere offset", s.offset[k], true, "finite")?;
+            }
             if s.material as usize >= self.materials.len() {
                 return Err(Error::UnknownMaterial {
                     index: s.material as usize,
@@ -639,11 +643,21 @@ impl<'a> World<'a> {
 
     /// Replace the material table (calibration); every used pair must be set.
     pub fn set_materials(&mut self, materials: MaterialTable) -> Result<(), Error> {
-        if let Some((a, _)) = materials.missing_pair() {
-            return Err(Error::UnknownMaterial {
-                index: a as usize,
-                count: materials.len(),
-            });
+        if let Some((a, b)) = materials.missing_pair() {
+            return Err(Error::MissingInteraction { a, b });
+        }
+        let used = self
+            .spheres()
+            .iter()
+            .map(|s| s.material)
+            .chain(self.walls.iter().map(|w| w.material));
+        for m in used {
+            if m as usize >= materials.len() {
+                return Err(Error::UnknownMaterial {
+                    index: m as usize,
+                    count: materials.len(),
+                });
+            }
         }
         self.materials = materials;
         Ok(())
@@ -721,8 +735,8 @@ impl<'a> World<'a> {
     }
 
     /// Restore contact histories (after re-adding bodies and walls from a checkpoint). Pairs are
-    /// listed first; histories of pairs not within reach are ignored. Input must be sorted by
-    /// `(i, j)` and `(sphere, wall)`, as the iterators above yield them.
+    /// listed first; histories of pairs not within reach are ignored; indices beyond the world are
+    /// an error.
     pub fn restore_histories(
         &mut self,
         pairs: impl Iterator<Item = (u32, u32, History)>,
@@ -730,7 +744,15 @@ impl<'a> World<'a> {
         range: f64,
     ) -> Result<(), StepError> {
         self.rebuild(range)?;
+        let n = self.n_spheres as u32;
+        let bad = StepError::Capacity {
+            what: "checkpoint history (sphere index beyond the world)",
+            capacity: self.n_spheres,
+        };
         for (i, j, h) in pairs {
+            if i >= n || j >= n {
+                return Err(bad);
+            }
             let a = self.buf.aux[i as usize];
             for p in &mut self.buf.pairs[a.pair_start as usize..a.pair_end as usize] {
                 if p.j == j {
@@ -740,6 +762,9 @@ impl<'a> World<'a> {
             }
         }
         for (s, w, h) in wall_pairs {
+            if s >= n || w as usize >= self.walls.len() {
+                return Err(bad);
+            }
             let a = self.buf.aux[s as usize];
             for p in &mut self.buf.wall_pairs[a.wall_start as usize..a.wall_end as usize] {
                 if p.wall == w {
@@ -847,14 +872,15 @@ impl<'a> World<'a> {
         } else {
             self.kick_all(exec, tasks, g, dt, true)
         };
-        if let Some(body) = bad {
-            return Err(StepError::NonFinite {
+        // An overlap beyond the guard usually causes the non-finite state: report it first.
+        if let Some(e) = overlap_error {
+            return Err(e);
+        }
+        match bad {
+            Some(body) => Err(StepError::NonFinite {
                 body,
                 step: self.steps,
-            });
-        }
-        match overlap_error {
-            Some(e) => Err(e),
+            }),
             None => Ok(()),
         }
     }
@@ -1160,12 +1186,28 @@ impl<'a> World<'a> {
         for p in wps.iter().filter(|p| p.active) {
             let w = &mut self.walls[p.wall as usize];
             w.force -= p.force;
-            w.torque -= (p.point - w.pivot).cross(p.force);
+            w.torque -= (p.point - w.pivot).cross(p.force) + p.couple;
         }
     }
 
-    /// Rebuild the pair lists from a cell grid, carrying histories over.
+    /// Rebuild the pair lists; on a capacity error leave empty, consistent lists (histories are
+    /// lost) so that the world can be inspected or stepped again after a larger buffer is lent.
     fn rebuild(&mut self, range: f64) -> Result<(), StepError> {
+        let r = self.rebuild_lists(range);
+        if r.is_err() {
+            self.n_pairs = 0;
+            self.n_wall_pairs = 0;
+            for a in &mut self.buf.aux[..self.n_spheres] {
+                (a.pair_start, a.pair_end, a.rev_start, a.rev_end) = (0, 0, 0, 0);
+                (a.wall_start, a.wall_end) = (0, 0);
+            }
+            self.needs_build = true;
+        }
+        r
+    }
+
+    /// Rebuild the pair lists from a cell grid, carrying histories over.
+    fn rebuild_lists(&mut self, range: f64) -> Result<(), StepError> {
         let n = self.n_spheres;
         let skin = self.config.skin;
         let lo = self.config.domain_min;
@@ -1296,10 +1338,13 @@ impl<'a> World<'a> {
         for s in 0..n {
             let si = &spheres[s];
             let start = nw;
+            // Walls have infinite mass: a kinematic body against a wall has no dynamics (and an
+            // infinite equivalent mass).
+            let kinematic = bodies[si.body as usize].inv_mass == 0.0;
             let reach = si.radius + range + skin;
             let prev = &old[aux[s].wall_start as usize..aux[s].wall_end as usize];
             for (w, wall) in self.walls.iter().enumerate() {
-                if !wall.enabled {
+                if !wall.enabled || kinematic {
                     continue;
                 }
                 if let Some(p) = wall.shape.proximity(si.position, reach) {
@@ -1383,7 +1428,7 @@ fn drift(
                 b.position += b.velocity * dt;
                 if b.is_isotropic() {
                     b.angular_velocity = b.angular_momentum / b.inertia.x;
-                    if b.sphere_count > 1 {
+                    if !b.centred_sphere {
                         b.orientation =
                             (cayley(b.angular_velocity * dt) * b.orientation).normalize();
                     }
@@ -1520,7 +1565,12 @@ fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<
         return None;
     }
     let dist = libm::sqrt(d2);
-    let n = d * (1.0 / dist);
+    // Coincident centres have no direction: any unit normal serves (the guard reports them).
+    let n = if dist > 0.0 {
+        d * (1.0 / dist)
+    } else {
+        DVec3::Z
+    };
     let overlap = rsum - dist;
     let bi = &ctx.bodies[si.body as usize];
     let bj = &ctx.bodies[sj.body as usize];
@@ -1587,7 +1637,7 @@ fn eval_wall_pair<M: ContactModel>(
     let w = &ctx.walls[p.wall as usize];
     let reach = s.radius + ctx.range;
     let prox = match w.shape.proximity(s.position, reach) {
-        Some(x) if w.enabled && x.distance < reach => x,
+        Some(x) if w.enabled && x.distance < reach && w.shape.in_extent(s.position) => x,
         _ => {
             if p.active {
                 *p = WallPair {
@@ -1645,6 +1695,7 @@ fn eval_wall_pair<M: ContactModel>(
     p.force = f;
     p.point = point;
     p.torque = lever_i.cross(f) + out.torque_i;
+    p.couple = out.torque_i;
     p.active = true;
     Some(Contribution {
         result: PairResult::ZERO,

@@ -119,6 +119,11 @@ pub enum CheckpointError {
         /// Version this chufa reads.
         expected: u32,
     },
+    /// Shorter than the header itself.
+    TruncatedHeader {
+        /// Bytes present.
+        found: u64,
+    },
     /// Shorter than its header says.
     Truncated {
         /// Bytes the header announces.
@@ -145,6 +150,12 @@ impl std::fmt::Display for CheckpointError {
                 f,
                 "checkpoint truncated: payload of {expected} bytes announced, {found} present"
             ),
+            CheckpointError::TruncatedHeader { found } => {
+                write!(
+                    f,
+                    "checkpoint truncated: {found} bytes, shorter than its {HEADER}-byte header"
+                )
+            }
             CheckpointError::Checksum => write!(f, "checkpoint corrupted: checksum mismatch"),
             CheckpointError::Decode(e) => write!(f, "checkpoint does not decode: {e}"),
         }
@@ -185,8 +196,7 @@ pub fn read<R: DeserializeOwned, F: DeserializeOwned>(
         return Err(CheckpointError::NotACheckpoint);
     }
     if bytes.len() < HEADER {
-        return Err(CheckpointError::Truncated {
-            expected: HEADER as u64,
+        return Err(CheckpointError::TruncatedHeader {
             found: bytes.len() as u64,
         });
     }
@@ -206,7 +216,12 @@ pub fn read<R: DeserializeOwned, F: DeserializeOwned>(
             found: payload.len() as u64,
         });
     }
-    let payload = &payload[..len as usize];
+    if payload.len() as u64 > len {
+        return Err(CheckpointError::Decode(format!(
+            "{} bytes after the announced payload",
+            payload.len() as u64 - len
+        )));
+    }
     if fnv1a64(payload) != sum {
         return Err(CheckpointError::Checksum);
     }

@@ -73,6 +73,14 @@ impl Spec {
         }
     }
 
+    fn keyword_hint(&self) -> String {
+        if KEYWORDS.contains(&self.default) {
+            format!(", or {}", self.default)
+        } else {
+            String::new()
+        }
+    }
+
     fn parse(&self, text: &str) -> Result<Param, String> {
         if text == self.default && KEYWORDS.contains(&text) {
             return Ok(Param::Default);
@@ -86,10 +94,11 @@ impl Spec {
             } => {
                 let x: f64 = text.trim().parse().map_err(|_| {
                     format!(
-                        "{} = {text:?} is not a number (valid: {} {})",
+                        "{} = {text:?} is not a number (valid: {} {}{})",
                         self.key,
                         self.range(),
-                        self.unit
+                        self.unit,
+                        self.keyword_hint()
                     )
                 })?;
                 let low_ok = if open_min { x > min } else { x >= min };
@@ -105,6 +114,7 @@ impl Spec {
                 Ok(Param::Number(x))
             }
             Kind::Choice(c) => {
+                let text = text.trim();
                 if c.contains(&text) {
                     Ok(Param::Word(text.to_string()))
                 } else {

@@ -213,3 +213,73 @@ fn epsd_rolling_resistance_decelerates_at_the_mobilised_limit_and_holds_at_rest(
         end.angular_velocity.length()
     );
 }
+
+#[test]
+fn a_ball_entering_a_cylinder_through_its_open_end_is_seen_whatever_the_skin() {
+    // A ball falls into a vertical cylinder close to its wall, already touching it as it enters.
+    // The contact must not wait for a pair-list rebuild: two skins give the same bits. A second
+    // ball outside the cylinder, beyond its radius from the wall, is never touched.
+    let run = |skin: f64| {
+        let mut s = storage(2, 2);
+        let mut w = world(&mut s, one_material(0.45, 0.5, 0.0), 5e-6, 0.05);
+        let mut c = *w.config();
+        c.skin = skin;
+        c.gravity = DVec3::new(0.0, 0.0, -9.81);
+        w.set_config(c).unwrap();
+        let cyl = WallShape::Cylinder {
+            center: DVec3::ZERO,
+            axis: DVec3::Z,
+            radius: 0.02,
+            half_length: 0.01,
+        };
+        w.add_wall(Wall::new(cyl, 0)).unwrap();
+        let b = ball();
+        let mut d = BodyDesc::at_rest(b.view(), DVec3::new(0.02 - R + 2e-5, 0.0, 0.0105));
+        d.velocity = DVec3::new(0.0, 0.0, -0.5);
+        w.add_body(d, &b.spheres).unwrap();
+        w.add_body(
+            BodyDesc::at_rest(b.view(), DVec3::new(0.02 + R + 1e-4, 0.0, 0.0)),
+            &b.spheres,
+        )
+        .unwrap();
+        let mut touched = 0;
+        for _ in 0..4000 {
+            w.step(&HertzMindlin, &mut ()).unwrap();
+            touched += w.stats().wall_contacts;
+        }
+        assert!(touched > 0, "the entering ball touches the wall");
+        let outside = w.bodies()[1];
+        assert_eq!(outside.velocity.x, 0.0, "the outside ball is not pushed");
+        w.bodies().to_vec()
+    };
+    assert_eq!(run(5e-4), run(5e-5));
+}
+
+#[test]
+fn kinematic_bodies_ignore_walls_and_single_off_centre_spheres_rotate() {
+    let mut s = storage(2, 2);
+    let mut w = world(&mut s, one_material(0.45, 0.5, 0.05), 1e-5, 0.05);
+    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let b = ball();
+    // A kinematic ball driven along and into the plane: no force, nothing non-finite.
+    let mut d = BodyDesc::at_rest(b.view(), DVec3::new(0.0, 0.0, R - 1e-4));
+    d.kind = chufa_core::BodyKind::Kinematic;
+    d.velocity = DVec3::new(0.1, 0.0, 0.0);
+    w.add_body(d, &b.spheres).unwrap();
+    // A body whose one sphere sits 1 mm off its centre of mass, spinning about z.
+    let mut off = b.spheres.clone();
+    off[0].offset = DVec3::new(0.001, 0.0, 0.0);
+    let mut d2 = BodyDesc::at_rest(b.view(), DVec3::new(0.0, 0.02, 0.02));
+    d2.angular_velocity = DVec3::new(0.0, 0.0, 10.0);
+    w.add_body(d2, &off).unwrap();
+    for _ in 0..1000 {
+        w.step(&chufa_contact::PaperModel::default(), &mut ())
+            .unwrap();
+    }
+    assert_eq!(w.walls()[0].force, DVec3::ZERO);
+    assert!(w.bodies()[0].force.is_finite());
+    // After 0.01 s at 10 rad/s the sphere has turned by 0.1 rad about the body's centre.
+    let sp = w.spheres()[1].position - w.bodies()[1].position;
+    let angle = sp.y.atan2(sp.x);
+    assert!((angle - 0.1).abs() < 1e-6, "turned by {angle} rad");
+}

@@ -86,7 +86,9 @@ impl ContactModel for HertzMindlin {
 /// One departure, stated: a constant couple cannot stop a rotation, it reverses it in the next
 /// step and the body chatters. The couple is therefore capped at the one that stops the body's
 /// rotation within one step, I_min |ω| / dt; a rolling body then comes to rest without
-/// oscillating, and while rolling (the cap is far above μr |Fn| r) nothing changes.
+/// oscillating, and while rolling (the cap is far above μr |Fn| r) nothing changes. The cap is per
+/// contact: a body with n contacts can still receive up to n times it, so a resting body in a
+/// packing may reverse its spin by a tiny amount (bounded by (n − 1) |ω| per step) before stopping.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ConstantTorque;
 
