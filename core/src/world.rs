@@ -176,6 +176,8 @@ pub struct PairResult {
     pub torque_i: DVec3,
     /// Torque on the body of `j`, N m.
     pub torque_j: DVec3,
+    /// Whether the pair was in contact (so the gather never reads the pair list itself).
+    pub active: bool,
 }
 
 impl PairResult {
@@ -184,6 +186,7 @@ impl PairResult {
         force: DVec3::ZERO,
         torque_i: DVec3::ZERO,
         torque_j: DVec3::ZERO,
+        active: false,
     };
 }
 
@@ -1069,9 +1072,12 @@ impl<'a> World<'a> {
             }
             exec.for_each(&mut list, |t| {
                 for (p, r) in t.pairs.iter_mut().zip(t.results.iter_mut()) {
-                    if let Some(c) = eval_pair(&ctx, p) {
-                        t.stats.record(c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
-                        *r = c.result;
+                    match eval_pair(&ctx, p) {
+                        Some(c) => {
+                            t.stats.record(c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
+                            *r = c.result;
+                        }
+                        None => r.active = false,
                     }
                 }
             });
@@ -1104,7 +1110,6 @@ impl<'a> World<'a> {
         }
         // Gather per sphere in the serial scatter's order: reverse pairs (by owner), own pairs
         // (by partner), walls.
-        let pairs = &self.buf.pairs[..n_pairs];
         let results = &self.buf.pair_results[..n_pairs];
         let reverse = &self.buf.reverse[..n_pairs];
         let wps = &self.buf.wall_pairs[..n_wall_pairs];
@@ -1122,16 +1127,14 @@ impl<'a> World<'a> {
                 let mut f = DVec3::ZERO;
                 let mut tq = DVec3::ZERO;
                 for &k in &reverse[a.rev_start as usize..a.rev_end as usize] {
-                    if pairs[k as usize].active {
-                        f -= results[k as usize].force;
-                        tq += results[k as usize].torque_j;
+                    let r = &results[k as usize];
+                    if r.active {
+                        f -= r.force;
+                        tq += r.torque_j;
                     }
                 }
-                for (p, r) in pairs[a.pair_start as usize..a.pair_end as usize]
-                    .iter()
-                    .zip(&results[a.pair_start as usize..a.pair_end as usize])
-                {
-                    if p.active {
+                for r in &results[a.pair_start as usize..a.pair_end as usize] {
+                    if r.active {
                         f += r.force;
                         tq += r.torque_i;
                     }
@@ -1621,6 +1624,7 @@ fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<
             force: f,
             torque_i: lever_i.cross(f) + out.torque_i,
             torque_j: out.torque_j - lever_j.cross(f),
+            active: true,
         },
         overlap,
         rmin: si.radius.min(sj.radius),
