@@ -283,3 +283,58 @@ fn kinematic_bodies_ignore_walls_and_single_off_centre_spheres_rotate() {
     let angle = sp.y.atan2(sp.x);
     assert!((angle - 0.1).abs() < 1e-6, "turned by {angle} rad");
 }
+
+#[test]
+fn a_ball_on_a_turntable_circles_at_two_sevenths_of_its_rate() {
+    // Rolling without slip on a table turning at Ω, a solid ball's centre moves on a circle at
+    // angular rate 2Ω/7 (e.g. Weltner 1979), whatever its start once slipping has stopped. This
+    // checks that contacts see the wall's rotation (velocity ω × r at the contact point) and the
+    // friction–spin coupling. 1 %: the Mindlin spring's compliance adds a small phase wobble.
+    let omega = 2.0;
+    let mut s = storage(1, 1);
+    let mut w = world(&mut s, one_material(0.3, 0.8, 0.0), 1e-5, 0.5);
+    with_gravity(&mut w);
+    let table = WallShape::Rectangle {
+        center: DVec3::ZERO,
+        normal: DVec3::Z,
+        u: DVec3::X,
+        half_extents: [0.4, 0.4],
+    };
+    let mut wall = Wall::new(table, 0);
+    wall.angular_velocity = DVec3::new(0.0, 0.0, omega);
+    w.add_wall(wall).unwrap();
+    let b = ball();
+    w.add_body(
+        BodyDesc::at_rest(b.view(), DVec3::new(0.05, 0.0, R - 1e-6)),
+        &b.spheres,
+    )
+    .unwrap();
+    let model = HertzMindlin;
+    for _ in 0..100_000 {
+        w.step(&model, &mut ()).unwrap(); // 1 s: the initial slip dies out
+    }
+    let heading = |w: &World<'_>| {
+        let v = w.bodies()[0].velocity;
+        v.y.atan2(v.x)
+    };
+    let (t0, mut last) = (w.time(), heading(&w));
+    let mut turned = 0.0;
+    for _ in 0..300_000 {
+        w.step(&model, &mut ()).unwrap();
+        let h = heading(&w);
+        let mut d = h - last;
+        if d > std::f64::consts::PI {
+            d -= std::f64::consts::TAU;
+        } else if d < -std::f64::consts::PI {
+            d += std::f64::consts::TAU;
+        }
+        turned += d;
+        last = h;
+    }
+    let rate = turned / (w.time() - t0);
+    let exact = 2.0 * omega / 7.0;
+    assert!(
+        (rate - exact).abs() < 0.01 * exact,
+        "velocity turns at {rate} rad/s, theory {exact}"
+    );
+}
