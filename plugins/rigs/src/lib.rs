@@ -5,12 +5,19 @@
 //!   (`shared/peer/lammps/README.md`), 10,000 spheres (or 9-sphere clumps) settling in a box.
 //! - [`FreeFall`]: a seed dropped on a plate; restitution from the rebound height, e = √(h/H)
 //!   (paper eq. 6), as the paper's experiment measures it.
+//! - [`Pendulum`]: seed–seed impact, e by eq. 7.
+//! - [`Incline`]: nine seeds fixed to a plate on a slowly tilting plate; μ = tan θ at sliding
+//!   (eq. 8).
 #![no_std]
 
 pub mod free_fall;
+pub mod incline;
+pub mod pendulum;
 pub mod settled_box;
 pub mod splitmix;
 
 pub use free_fall::{FreeFall, Overrides};
+pub use incline::Incline;
+pub use pendulum::Pendulum;
 pub use settled_box::{Particle, SettledBox};
 pub use splitmix::SplitMix64;
