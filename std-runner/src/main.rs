@@ -288,7 +288,8 @@ fn plate_from(name: &str) -> Result<Surface, BadInput> {
 
 /// What a run was asked to do: everything a checkpoint needs to rebuild the rig.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-struct FreeFallRequest {
+struct RunRequest {
+    rig: String,
     variety: String,
     spheres: usize,
     profile: ProfileArg,
@@ -300,7 +301,7 @@ struct FreeFallRequest {
     out: Option<std::path::PathBuf>,
 }
 
-type RunCheckpoint = checkpoint::Checkpoint<FreeFallRequest, FilesState>;
+type RunCheckpoint = checkpoint::Checkpoint<RunRequest, FilesState>;
 
 const fn number(min: f64, open_min: bool, max: f64, open_max: bool) -> Kind {
     Kind::Number {
@@ -364,13 +365,202 @@ const FREE_FALL: &[Spec] = &[
     },
 ];
 
+/// The pendulum rig's parameters.
+const PENDULUM: &[Spec] = &[
+    Spec {
+        key: "release_height_mm",
+        unit: "mm",
+        default: "50",
+        kind: number(0.0, true, 2000.0, false),
+        doc: "release height of seed No. 1 (the paper does not give it)",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
+    },
+];
+
+/// The incline rig's parameters.
+const INCLINE: &[Spec] = &[
+    Spec {
+        key: "plate",
+        unit: "",
+        default: "steel",
+        kind: Kind::Choice(&["steel", "pmma", "copper"]),
+        doc: "plate material",
+    },
+    Spec {
+        key: "tilt_rate_deg_s",
+        unit: "deg/s",
+        default: "1",
+        kind: number(0.0, true, 30.0, false),
+        doc: "tilt rate of the plate",
+    },
+    Spec {
+        key: "start_angle_deg",
+        unit: "deg",
+        default: "0",
+        kind: number(0.0, false, 80.0, true),
+        doc: "tilt at the start",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
+    },
+];
+
+/// Rigs `chufa run` knows, with their parameter tables.
+const RIGS: &[(&str, &[Spec], &str)] = &[
+    (
+        "free-fall",
+        FREE_FALL,
+        "a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)",
+    ),
+    (
+        "pendulum",
+        PENDULUM,
+        "seed-seed impact at the bottom of a pendulum swing; restitution by eq. 7",
+    ),
+    (
+        "incline",
+        INCLINE,
+        "nine seeds fixed to a plate on a tilting plate; friction = tan of the sliding angle (eq. 8)",
+    ),
+];
+
+fn rig_specs(name: &str) -> Result<&'static [Spec], BadInput> {
+    RIGS.iter().find(|(n, _, _)| *n == name).map(|(_, s, _)| *s).ok_or_else(|| {
+        BadInput(format!("unknown rig {name:?} (valid: free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
+    })
+}
+
+/// Any rig `chufa run` drives.
+#[derive(Clone)]
+enum AnyRig {
+    FreeFall(FreeFall),
+    Pendulum(chufa_rigs::Pendulum),
+    Incline(chufa_rigs::Incline),
+}
+
+macro_rules! each_rig {
+    ($self:expr, $r:ident => $e:expr) => {
+        match $self {
+            AnyRig::FreeFall($r) => $e,
+            AnyRig::Pendulum($r) => $e,
+            AnyRig::Incline($r) => $e,
+        }
+    };
+}
+
+impl Rig for AnyRig {
+    fn name(&self) -> &'static str {
+        each_rig!(self, r => r.name())
+    }
+    fn outputs(&self) -> &'static [chufa_core::OutputSpec] {
+        each_rig!(self, r => r.outputs())
+    }
+    fn materials(&self) -> Result<chufa_core::MaterialTable, chufa_core::Error> {
+        each_rig!(self, r => r.materials())
+    }
+    fn config(&self) -> chufa_core::WorldConfig {
+        each_rig!(self, r => r.config())
+    }
+    fn capacity(&self) -> (usize, usize) {
+        each_rig!(self, r => r.capacity())
+    }
+    fn setup(&mut self, w: &mut chufa_core::World<'_>) -> Result<(), chufa_core::Error> {
+        each_rig!(self, r => r.setup(w))
+    }
+    fn control(&mut self, w: &mut chufa_core::World<'_>) -> chufa_core::Control {
+        each_rig!(self, r => r.control(w))
+    }
+    fn output(&self, key: &str) -> Option<f64> {
+        each_rig!(self, r => r.output(key))
+    }
+    fn phase(&self) -> &'static str {
+        each_rig!(self, r => r.phase())
+    }
+    fn max_steps(&self, w: &chufa_core::World<'_>) -> u64 {
+        each_rig!(self, r => r.max_steps(w))
+    }
+    fn series(&self) -> &'static [chufa_core::OutputSpec] {
+        each_rig!(self, r => r.series())
+    }
+    fn sample(&self, w: &chufa_core::World<'_>, v: &mut [f64]) {
+        each_rig!(self, r => r.sample(w, v))
+    }
+    fn save_state(&self, out: &mut [f64]) -> usize {
+        each_rig!(self, r => r.save_state(out))
+    }
+    fn load_state(&mut self, s: &[f64]) -> Result<(), chufa_core::Error> {
+        each_rig!(self, r => r.load_state(s))
+    }
+}
+
+impl AnyRig {
+    fn dt(&self) -> f64 {
+        match self {
+            AnyRig::FreeFall(r) => r.dt,
+            AnyRig::Pendulum(r) => r.dt,
+            AnyRig::Incline(r) => r.dt,
+        }
+    }
+    fn set_dt(&mut self, dt: f64) {
+        match self {
+            AnyRig::FreeFall(r) => r.dt = dt,
+            AnyRig::Pendulum(r) => r.dt = dt,
+            AnyRig::Incline(r) => r.dt = dt,
+        }
+    }
+    fn steps_hint(&self) -> u64 {
+        match self {
+            AnyRig::FreeFall(r) => r.max_steps_hint(),
+            _ => 0,
+        }
+    }
+    /// The model input the rig's measurement should recover: (output key, value, source).
+    fn input(&self) -> (&'static str, f64, &'static str) {
+        let table = self.materials().ok();
+        let pair = |b: u8| {
+            table
+                .as_ref()
+                .and_then(|t| t.interaction(materials::SEED, b))
+        };
+        match self {
+            AnyRig::FreeFall(r) => (
+                "restitution",
+                pair(r.plate.material())
+                    .map(|i| i.restitution)
+                    .unwrap_or(f64::NAN),
+                "Table 4",
+            ),
+            AnyRig::Pendulum(_) => (
+                "restitution",
+                pair(materials::SEED)
+                    .map(|i| i.restitution)
+                    .unwrap_or(f64::NAN),
+                "Table 4, seed-seed",
+            ),
+            AnyRig::Incline(r) => (
+                "friction_coefficient",
+                pair(r.plate.material())
+                    .map(|i| i.static_friction)
+                    .unwrap_or(f64::NAN),
+                "Table 5",
+            ),
+        }
+    }
+}
+
 fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let rig = a.rig.as_deref().unwrap_or("free-fall");
-    if rig != "free-fall" {
-        return Err(BadInput(format!(
-            "unknown rig {rig:?} (valid: free-fall; `chufa bench` runs the settled box)"
-        )));
-    }
+    let specs = rig_specs(rig)?;
     let config = match &a.config {
         Some(path) => Some(
             std::fs::read_to_string(path)
@@ -378,8 +568,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         ),
         None => None,
     };
-    let values =
-        params::resolve(FREE_FALL, "free-fall", config.as_deref(), &a.set).map_err(BadInput)?;
+    let values = params::resolve(specs, rig, config.as_deref(), &a.set).map_err(BadInput)?;
     if a.series_every == 0 {
         return Err(BadInput(
             "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
@@ -388,7 +577,8 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     if (a.checkpoint_every > 0 || a.stop_after.is_some()) && a.out.is_none() {
         return Err(BadInput("--checkpoint-every and --stop-after need --out DIR (checkpoints go to DIR/checkpoint.bin)".into()));
     }
-    let req = FreeFallRequest {
+    let req = RunRequest {
+        rig: rig.to_string(),
         variety: a.variety.variety().key().to_string(),
         spheres: a.spheres,
         profile: a.profile,
@@ -409,86 +599,130 @@ fn resume(a: ResumeArgs) -> Result<ExitCode, BadInput> {
     drive(&req, a.threads, a.json, None, Some(ck))
 }
 
-fn free_fall_rig(req: &FreeFallRequest) -> Result<(FreeFall, f64), BadInput> {
+/// The seed model of a request: the sphere of the mean seed's volume (one sphere), or the paper's
+/// filling of the mean seed in a random orientation drawn from the request's seed.
+fn seed_model(
+    variety: &'static dyn Variety,
+    req: &RunRequest,
+) -> Result<(Clump, chufa_core::glam::DQuat, f64), BadInput> {
+    let dims = variety.dimensions();
+    let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
+    if req.spheres == 1 {
+        return Ok((
+            Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED),
+            chufa_core::glam::DQuat::IDENTITY,
+            d_eq,
+        ));
+    }
+    let r = seeds_cli::build_shape(
+        variety,
+        req.spheres,
+        seeds_cli::Builder::Paper,
+        chufa_seeds::MassMode::Ellipsoid,
+    )
+    .map_err(|e| BadInput(format!("--spheres: {e} (1 gives the equivalent sphere)")))?;
+    let mut rng = chufa_rigs::SplitMix64::new(req.seed);
+    // Shoemake's uniform random rotation.
+    let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let tau = std::f64::consts::TAU;
+    let q = chufa_core::glam::DQuat::from_xyzw(
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    );
+    Ok((r.clump, q.normalize(), d_eq))
+}
+
+/// Build the request's rig, with every check before any simulation (parameters, materials, the
+/// time step against the smallest sphere's Rayleigh step).
+fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     let variety = chufa_seeds::by_key(&req.variety).ok_or_else(|| {
         BadInput(format!(
             "variety {:?} is not known (valid: jinong1, jinong2, jinong3)",
             req.variety
         ))
     })?;
-    let plate = plate_from(params::word(&req.params, "plate").unwrap_or("steel"))?;
-    // One sphere: the sphere of the mean seed's volume (the experiment measures the contact's
-    // restitution; a clump's spin after impact mixes its shape in). More: the paper's filling of
-    // the mean seed, released in a random orientation from `seed`.
-    let dims = variety.dimensions();
-    let d_eq = (dims.length.mean_mm * dims.width.mean_mm * dims.thickness.mean_mm).cbrt() * 1e-3;
-    let (seed, orientation) = if req.spheres == 1 {
-        (
-            Clump::sphere(0.5 * d_eq, variety.density_kg_m3(), materials::SEED),
-            chufa_core::glam::DQuat::IDENTITY,
-        )
-    } else {
-        let r = seeds_cli::build_shape(
-            variety,
-            req.spheres,
-            seeds_cli::Builder::Paper,
-            chufa_seeds::MassMode::Ellipsoid,
-        )
-        .map_err(|e| BadInput(format!("--spheres: {e} (1 gives the equivalent sphere)")))?;
-        let mut rng = chufa_rigs::SplitMix64::new(req.seed);
-        // Shoemake's uniform random rotation.
-        let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
-        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-        let tau = std::f64::consts::TAU;
-        let q = chufa_core::glam::DQuat::from_xyzw(
-            a * (tau * u2).sin(),
-            a * (tau * u2).cos(),
-            b * (tau * u3).sin(),
-            b * (tau * u3).cos(),
-        );
-        (r.clump, q.normalize())
-    };
-    let n = |k: &str| params::number(&req.params, k);
-    let height = n("drop_height_mm").unwrap_or(100.0);
+    let (seed, orientation, d_eq) = seed_model(variety, req)?;
     let smallest = seed
         .spheres
         .iter()
         .map(|s| s.radius)
         .fold(f64::INFINITY, f64::min);
-    let mut ff =
-        FreeFall::new(variety, plate, height, seed, 1e-5).map_err(|e| BadInput(e.to_string()))?;
-    ff.orientation = orientation;
-    ff.overrides = chufa_rigs::Overrides {
-        restitution: n("seed_plate.restitution"),
-        static_friction: n("seed_plate.static_friction"),
-        youngs_modulus: n("seed.youngs_modulus_pa"),
-        poisson_ratio: n("seed.poisson_ratio"),
+    let n = |k: &str| params::number(&req.params, k);
+    let plate = || plate_from(params::word(&req.params, "plate").unwrap_or("steel"));
+    let bad = |e: chufa_core::ParamError| BadInput(e.to_string());
+    // Fast profiles, by the measured accuracy of what each rig recovers (see the rigs' tests):
+    // free fall 0.1 of the Rayleigh step (restitution within 1.2 % of the paper profile's), the
+    // pendulum 0.05 (its seed-seed impact is shorter: 0.1 gives -4 % for e = 0.28), the incline 0.1.
+    let (mut rig, fast) = match req.rig.as_str() {
+        "free-fall" => {
+            let mut ff = FreeFall::new(
+                variety,
+                plate()?,
+                n("drop_height_mm").unwrap_or(100.0),
+                seed,
+                1e-5,
+            )
+            .map_err(bad)?;
+            ff.orientation = orientation;
+            ff.overrides = chufa_rigs::Overrides {
+                restitution: n("seed_plate.restitution"),
+                static_friction: n("seed_plate.static_friction"),
+                youngs_modulus: n("seed.youngs_modulus_pa"),
+                poisson_ratio: n("seed.poisson_ratio"),
+            };
+            (AnyRig::FreeFall(ff), 0.1)
+        }
+        "pendulum" => {
+            let p = chufa_rigs::Pendulum::new(
+                variety,
+                n("release_height_mm").unwrap_or(50.0),
+                seed,
+                1e-5,
+            )
+            .map_err(bad)?;
+            (AnyRig::Pendulum(p), 0.05)
+        }
+        "incline" => {
+            let i = chufa_rigs::Incline::new(
+                variety,
+                plate()?,
+                n("tilt_rate_deg_s").unwrap_or(1.0),
+                n("start_angle_deg").unwrap_or(0.0),
+                seed,
+                1e-5,
+            )
+            .map_err(bad)?;
+            (AnyRig::Incline(i), 0.1)
+        }
+        other => {
+            return Err(rig_specs(other)
+                .err()
+                .unwrap_or(BadInput(format!("unknown rig {other:?}"))));
+        }
     };
-    // Every check before any simulation: the materials, and the time step against the Rayleigh
-    // limit of the seed.
-    let mats = ff.materials().map_err(|e| BadInput(e.to_string()))?;
+    let mats = rig.materials().map_err(|e| BadInput(e.to_string()))?;
     let seed_m = mats.material(materials::SEED).expect("seed material");
     let limit = chufa_core::timestep::rayleigh_time_step(smallest, seed_m);
-    // The fast profile's safety factor is 0.1: an impact then lasts about 22 steps and the
-    // measured restitution is 0.657 against the paper profile's 0.6495 (input 0.65); at 0.2 the
-    // contact is 11 steps and it is 0.634 (-2.4 %), outside the 2 % the rigs must recover.
     let dt = n("dt_s").unwrap_or(match req.profile {
         ProfileArg::Paper => 5e-7,
-        ProfileArg::Fast => 0.1 * limit,
+        ProfileArg::Fast => fast * limit,
     });
-    ff.dt = dt;
     if dt > limit {
         return Err(BadInput(format!(
             "dt_s = {dt:e} is above the stable limit: the Rayleigh time step of this seed is {limit:.3e} s (EDEM recommends 20-40 % of it)"
         )));
     }
-    Ok((ff, d_eq))
+    rig.set_dt(dt);
+    Ok((rig, d_eq))
 }
 
 /// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
 /// from `resume`.
 fn drive(
-    req: &FreeFallRequest,
+    req: &RunRequest,
     n_threads: usize,
     json_out: bool,
     stop_after: Option<u64>,
@@ -499,14 +733,9 @@ fn drive(
             "--threads {n_threads} is outside 1..=256"
         )));
     }
-    let (mut ff, d_eq) = free_fall_rig(req)?;
-    let variety = ff.variety;
-    let input_e = ff
-        .materials()
-        .ok()
-        .and_then(|t| t.interaction(materials::SEED, ff.plate.material()))
-        .map(|i| i.restitution)
-        .unwrap_or(f64::NAN);
+    let (mut ff, d_eq) = build_rig(req)?;
+    let variety = chufa_seeds::by_key(&req.variety).expect("checked by build_rig");
+    let (input_key, input_value, input_source) = ff.input();
     let threads = Threads::new(n_threads).map_err(BadInput)?;
     let mut files = match &req.out {
         Some(dir) => {
@@ -529,7 +758,7 @@ fn drive(
     }
     let mut io_error = None;
     let mut interrupted_at = None;
-    let bar = chufa::progress::Progress::new(ff.max_steps_hint(), json_out, "free-fall");
+    let bar = chufa::progress::Progress::new(ff.steps_hint(), json_out, ff.name());
     let result = execute_from(
         &mut ff,
         &PaperModel::default(),
@@ -605,16 +834,18 @@ fn drive(
     };
     let mats = ff.materials().map_err(|e| BadInput(e.to_string()))?;
     let seed_m = *mats.material(materials::SEED).expect("seed material");
-    let pair = mats
-        .interaction(materials::SEED, ff.plate.material())
-        .expect("pair");
+    let plate_pair = match &ff {
+        AnyRig::FreeFall(r) => mats.interaction(materials::SEED, r.plate.material()),
+        _ => None,
+    };
     let mut resolved: Vec<(&str, Value, &str)> = vec![("variety", json!(variety.key()), "")];
-    for spec in FREE_FALL {
+    for spec in rig_specs(&req.rig)? {
         let value = match (spec.key, req.params.get(spec.key)) {
+            ("dt_s", _) => json!(ff.dt()),
             (_, Some(params::Param::Number(x))) => json!(x),
             (_, Some(params::Param::Word(w))) => json!(w),
-            ("seed_plate.restitution", _) => json!(pair.restitution),
-            ("seed_plate.static_friction", _) => json!(pair.static_friction),
+            ("seed_plate.restitution", _) => json!(plate_pair.map(|p| p.restitution)),
+            ("seed_plate.static_friction", _) => json!(plate_pair.map(|p| p.static_friction)),
             ("seed.youngs_modulus_pa", _) => json!(seed_m.youngs_modulus),
             ("seed.poisson_ratio", _) => json!(seed_m.poisson_ratio),
             _ => Value::Null,
@@ -629,14 +860,9 @@ fn drive(
         "",
     ));
     resolved.push(("seed", json!(req.seed), ""));
-    for (k, v, _) in resolved.iter_mut() {
-        if *k == "dt_s" {
-            *v = json!(ff.dt);
-        }
-    }
     let j = run_json(&out, &resolved);
     if let (Some(f), Some(dir)) = (&files, &req.out) {
-        if let Err(e) = f.finish(&j, "free-fall") {
+        if let Err(e) = f.finish(&j, ff.name()) {
             eprintln!("error: writing into --out {}: {e}", dir.display());
             return Ok(ExitCode::from(3));
         }
@@ -647,26 +873,29 @@ fn drive(
             serde_json::to_string_pretty(&j).expect("serialisable")
         );
     } else {
+        let model = if req.spheres == 1 {
+            format!(
+                "the sphere of the mean seed's volume, d = {:.2} mm",
+                d_eq * 1e3
+            )
+        } else {
+            format!("the paper's {}-sphere model", req.spheres)
+        };
+        println!("{}: {} seed ({model})", ff.name(), variety.name());
+        for o in ff.outputs() {
+            let unit = if o.unit == "1" { "" } else { o.unit };
+            println!("  {} = {:.4} {unit}", o.key, get(o.key));
+        }
         println!(
-            "free-fall: {} seed (sphere of the mean-dimension volume, d = {:.2} mm) dropped {} mm on {}",
-            variety.name(),
-            d_eq * 1e3,
-            ff.drop_height_mm,
-            ff.plate.key()
-        );
-        println!(
-            "  rebound height {:.2} mm, impact speed {:.3} m/s",
-            get("rebound_height_mm"),
-            get("impact_speed_m_s")
-        );
-        println!(
-            "  restitution sqrt(h/H) = {:.4}   (model input: {:.2}; paper Table 4 for this pair)",
-            get("restitution"),
-            input_e
+            "  {input_key}: measured {:.4} against the model input {:.2} ({input_source})",
+            get(input_key),
+            input_value
         );
         println!(
             "  {} steps of {:.2e} s in {:.3} s wall time",
-            out.steps, ff.dt, out.wall_time_s
+            out.steps,
+            ff.dt(),
+            out.wall_time_s
         );
         if let Some(dir) = &req.out {
             println!(
@@ -701,18 +930,6 @@ fn run_json(out: &Outcome, params: &[(&str, Value, &str)]) -> Value {
 }
 
 fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
-    let probe = free_fall_rig(&FreeFallRequest {
-        variety: "jinong1".into(),
-        spheres: 1,
-        profile: ProfileArg::Fast,
-        seed: 1,
-        params: params::resolve(FREE_FALL, "free-fall", None, &[]).map_err(BadInput)?,
-        vtk_every: 0,
-        series_every: 1,
-        checkpoint_every: 0,
-        out: None,
-    })?
-    .0;
     let outputs = |o: &[chufa_core::OutputSpec]| -> Value {
         Value::Array(
             o.iter()
@@ -720,19 +937,35 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
                 .collect(),
         )
     };
-    let all = [
-        json!({"rig": "free-fall", "doc": "a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)",
-            "parameters": params::describe(FREE_FALL), "outputs": outputs(probe.outputs()), "series": outputs(probe.series())}),
-        json!({"rig": "settled-box", "doc": "the LAMMPS reference problem; run it with `chufa bench`",
-            "parameters": [], "outputs": outputs(chufa_rigs::SettledBox::new(1, chufa_rigs::Particle::Sphere, 1).outputs()), "series": []}),
-    ];
+    let mut all = Vec::new();
+    for (name, specs, doc) in RIGS {
+        let req = RunRequest {
+            rig: name.to_string(),
+            variety: "jinong1".into(),
+            spheres: 1,
+            profile: ProfileArg::Fast,
+            seed: 1,
+            params: params::resolve(specs, name, None, &[]).map_err(BadInput)?,
+            vtk_every: 0,
+            series_every: 1,
+            checkpoint_every: 0,
+            out: None,
+        };
+        let (probe, _) = build_rig(&req)?;
+        all.push(
+            json!({"rig": name, "doc": doc, "parameters": params::describe(specs),
+            "outputs": outputs(probe.outputs()), "series": outputs(probe.series())}),
+        );
+    }
+    all.push(json!({"rig": "settled-box", "doc": "the LAMMPS reference problem; run it with `chufa bench`",
+        "parameters": [], "outputs": outputs(chufa_rigs::SettledBox::new(1, chufa_rigs::Particle::Sphere, 1).outputs()), "series": []}));
     let chosen: Vec<&Value> = match which {
         None => all.iter().collect(),
         Some(name) => {
             let r: Vec<&Value> = all.iter().filter(|r| r["rig"] == name).collect();
             if r.is_empty() {
                 return Err(BadInput(format!(
-                    "unknown rig {name:?} (valid: free-fall, settled-box)"
+                    "unknown rig {name:?} (valid: free-fall, pendulum, incline, settled-box)"
                 )));
             }
             r

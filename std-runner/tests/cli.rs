@@ -395,3 +395,34 @@ fn a_blow_up_exits_3_with_a_diagnosis() {
         assert!(err.contains(needle), "{needle}: {err}");
     }
 }
+
+#[test]
+fn pendulum_and_incline_run_from_the_command_line() {
+    let out = chufa()
+        .args(["run", "pendulum", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Jinong 1 seed-seed e = 0.28 (Table 4), recovered within 2 % (see tests/tests/rigs.rs).
+    let e = j["outputs"]["restitution"].as_f64().unwrap();
+    assert!((e - 0.28).abs() < 0.02 * 0.28, "{e}");
+    // Start the tilt 3 degrees short of atan(0.40) to keep the test short.
+    let out = chufa()
+        .args(["run", "incline", "--set", "start_angle_deg=19", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mu = j["outputs"]["friction_coefficient"].as_f64().unwrap();
+    assert!((mu - 0.40).abs() < 0.03 * 0.40, "{mu}");
+    assert_eq!(j["parameters"]["plate"]["value"], "steel");
+}
