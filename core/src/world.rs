@@ -445,20 +445,26 @@ impl<'a> World<'a> {
         })
     }
 
-    /// Add a rigid body made of `spheres` (body frame, centred on the centre of mass).
-    pub fn add_body(&mut self, desc: BodyDesc, spheres: &[SphereDef]) -> Result<u32, Error> {
+    /// Room for one more body of `spheres` spheres.
+    fn check_room(&self, spheres: usize) -> Result<(), Error> {
         if self.n_bodies >= self.buf.bodies.len() {
             return Err(Error::Capacity {
                 what: "bodies",
                 capacity: self.buf.bodies.len(),
             });
         }
-        if self.n_spheres + spheres.len() > self.buf.spheres.len() {
+        if self.n_spheres + spheres > self.buf.spheres.len() {
             return Err(Error::Capacity {
                 what: "spheres",
                 capacity: self.buf.spheres.len(),
             });
         }
+        Ok(())
+    }
+
+    /// Add a rigid body made of `spheres` (body frame, centred on the centre of mass).
+    pub fn add_body(&mut self, desc: BodyDesc, spheres: &[SphereDef]) -> Result<u32, Error> {
+        self.check_room(spheres.len())?;
         check("mass", desc.mass, desc.mass > 0.0, "(0, inf) kg")?;
         for k in 0..3 {
             check(
@@ -544,18 +550,7 @@ impl<'a> World<'a> {
     /// Re-insert a body exactly as saved (a checkpoint): every field of `body` is kept bit for bit
     /// except its sphere range, which is reassigned. `spheres` are the body's spheres as saved.
     pub fn restore_body(&mut self, body: Body, spheres: &[Sphere]) -> Result<u32, Error> {
-        if self.n_bodies >= self.buf.bodies.len() {
-            return Err(Error::Capacity {
-                what: "bodies",
-                capacity: self.buf.bodies.len(),
-            });
-        }
-        if self.n_spheres + spheres.len() > self.buf.spheres.len() {
-            return Err(Error::Capacity {
-                what: "spheres",
-                capacity: self.buf.spheres.len(),
-            });
-        }
+        self.check_room(spheres.len())?;
         let id = self.n_bodies as u32;
         for s in spheres {
             if s.material as usize >= self.materials.len() {

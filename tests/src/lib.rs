@@ -29,3 +29,16 @@ pub fn world<'a>(s: &'a mut HeapStorage, t: MaterialTable, dt: f64, half: f64) -
     cfg.gravity = DVec3::ZERO;
     World::new(s.buffers(), cfg, t).unwrap()
 }
+
+/// Mean deceleration between the first and last `(time, velocity)` samples strictly inside
+/// `(from, to)` s.
+pub fn deceleration(samples: &[(f64, f64)], from: f64, to: f64) -> f64 {
+    let inside: Vec<_> = samples
+        .iter()
+        .filter(|(t, _)| *t > from && *t < to)
+        .copied()
+        .collect();
+    let (ta, va) = inside[0];
+    let (tb, vb) = inside[inside.len() - 1];
+    (va - vb) / (tb - ta)
+}

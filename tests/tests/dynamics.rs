@@ -134,14 +134,7 @@ fn rolling_friction_decelerates_and_stops_without_chatter() {
         }
     }
     // Deceleration from samples well inside the rolling phase (after 0.05 s, before 0.8 t_stop).
-    let inside: Vec<_> = samples
-        .iter()
-        .filter(|(t, _)| *t > 0.05 && *t < 0.8 * t_stop)
-        .copied()
-        .collect();
-    let (ta, va) = inside[0];
-    let (tb, vb) = inside[inside.len() - 1];
-    let a = (va - vb) / (tb - ta);
+    let a = chufa_tests::deceleration(&samples, 0.05, 0.8 * t_stop);
     assert!(
         (a - exact).abs() < 0.02 * exact,
         "deceleration {a} vs {exact}"

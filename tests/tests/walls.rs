@@ -189,14 +189,7 @@ fn epsd_rolling_resistance_decelerates_at_the_mobilised_limit_and_holds_at_rest(
             samples.push((w.time(), w.bodies()[0].velocity.x));
         }
     }
-    let inside: Vec<_> = samples
-        .iter()
-        .filter(|(t, _)| *t > 0.05 && *t < 0.8 * t_stop)
-        .copied()
-        .collect();
-    let (ta, va) = inside[0];
-    let (tb, vb) = inside[inside.len() - 1];
-    let a = (va - vb) / (tb - ta);
+    let a = chufa_tests::deceleration(&samples, 0.05, 0.8 * t_stop);
     assert!(
         (a - exact).abs() < 0.02 * exact,
         "deceleration {a} vs {exact}"
