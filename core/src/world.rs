@@ -980,16 +980,15 @@ impl<'a> World<'a> {
 
     fn forces_serial<M: ContactModel>(&mut self, model: &M, range: f64) -> Option<StepError> {
         let mut stats = TaskStats::new(self.config.max_overlap_fraction);
-        let ctx = PairContext {
-            bodies: &self.buf.bodies[..self.n_bodies],
-            spheres: &self.buf.spheres[..self.n_spheres],
-            walls: &self.walls,
-            materials: &self.materials,
+        let ctx = PairContext::new(
+            &self.buf.bodies[..self.n_bodies],
+            &self.buf.spheres[..self.n_spheres],
+            &self.walls,
+            &self.materials,
+            self.config.dt,
             model,
             range,
-            dt: self.config.dt,
-            inv_dt: 1.0 / self.config.dt,
-        };
+        );
         // Accumulators were zeroed with the position update; scatter in list order (i ascending,
         // then j): each sphere receives the pairs where it is `j` (by i), then those where it is
         // `i` (by j), then its walls — an order fixed by the active contacts alone.
@@ -1039,16 +1038,15 @@ impl<'a> World<'a> {
         let guard = self.config.max_overlap_fraction;
         let mut stats: heapless::Vec<TaskStats, { 2 * MAX_TASKS }> = heapless::Vec::new();
         {
-            let ctx = PairContext {
-                bodies: &self.buf.bodies[..self.n_bodies],
-                spheres: &self.buf.spheres[..n_spheres],
-                walls: &self.walls,
-                materials: &self.materials,
+            let ctx = PairContext::new(
+                &self.buf.bodies[..self.n_bodies],
+                &self.buf.spheres[..self.n_spheres],
+                &self.walls,
+                &self.materials,
+                self.config.dt,
                 model,
                 range,
-                dt: self.config.dt,
-                inv_dt: 1.0 / self.config.dt,
-            };
+            );
             let mut list: heapless::Vec<PairTask<'_>, MAX_TASKS> = heapless::Vec::new();
             let chunk = n_pairs.div_ceil(tasks).max(1);
             let mut pairs = &mut self.buf.pairs[..n_pairs];
@@ -1481,6 +1479,29 @@ struct PairContext<'c, M> {
     range: f64,
     dt: f64,
     inv_dt: f64,
+}
+
+impl<'c, M> PairContext<'c, M> {
+    fn new(
+        bodies: &'c [Body],
+        spheres: &'c [Sphere],
+        walls: &'c [Wall],
+        materials: &'c MaterialTable,
+        dt: f64,
+        model: &'c M,
+        range: f64,
+    ) -> Self {
+        PairContext {
+            bodies,
+            spheres,
+            walls,
+            materials,
+            model,
+            range,
+            dt,
+            inv_dt: 1.0 / dt,
+        }
+    }
 }
 
 /// An active contact's contribution and its overlap (for the guard).

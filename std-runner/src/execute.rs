@@ -113,13 +113,12 @@ pub fn execute_from<R: Rig + Send, M: ContactModel>(
     }
     let result =
         threads.install(|| run_rig(rig, &mut world, model, &mut (), threads, max, &mut on_step));
-    let steps = result.map_err(|error| RunError::Step {
+    result.map_err(|error| RunError::Step {
         error,
         time_s: world.time(),
         dt: world.config().dt,
         rayleigh_time_step_s: world.rayleigh_time_step(),
     })?;
-    let _ = steps;
     Ok(outcome(rig, &world, start_time.elapsed().as_secs_f64()))
 }
 

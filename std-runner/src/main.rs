@@ -518,12 +518,7 @@ impl AnyRig {
             AnyRig::Incline(r) => r.dt = dt,
         }
     }
-    fn steps_hint(&self) -> u64 {
-        match self {
-            AnyRig::FreeFall(r) => r.max_steps_hint(),
-            _ => 0,
-        }
-    }
+
     /// The model input the rig's measurement should recover: (output key, value, source).
     fn input(&self) -> (&'static str, f64, &'static str) {
         let table = self.materials().ok();
@@ -758,14 +753,14 @@ fn drive(
     }
     let mut io_error = None;
     let mut interrupted_at = None;
-    let bar = chufa::progress::Progress::new(ff.steps_hint(), json_out, ff.name());
+    let bar = chufa::progress::Progress::new(json_out, ff.name());
     let result = execute_from(
         &mut ff,
         &PaperModel::default(),
         &threads,
         resume.as_ref().map(|c| &c.world),
         |w, rig| {
-            bar.update(w.step_count(), w.time());
+            bar.update(w.step_count(), rig.max_steps(w), w.time());
             if let Some(f) = files.as_mut() {
                 if let Err(e) = f.observe(w, rig) {
                     io_error = Some(e);
@@ -1042,11 +1037,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             a.rolling_friction
         )));
     }
-    let bar = chufa::progress::Progress::new(
-        opts.settle_steps,
-        a.json || a.trace_every.is_some(),
-        "settling",
-    );
+    let bar = chufa::progress::Progress::new(a.json || a.trace_every.is_some(), "settling");
     let trace = a.trace_every.filter(|&n| n > 0);
     let report = match bench::run(&opts, |done, w| {
         if let Some(n) = trace {
@@ -1059,7 +1050,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
                 );
             }
         } else {
-            bar.update(done, w.time());
+            bar.update(done, opts.settle_steps, w.time());
         }
     }) {
         Ok(r) => r,

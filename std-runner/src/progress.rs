@@ -8,12 +8,12 @@ use std::io::IsTerminal;
 pub struct Progress(Option<ProgressBar>);
 
 impl Progress {
-    /// A bar of `total` steps when stderr is a terminal and `quiet` is false.
-    pub fn new(total: u64, quiet: bool, what: &str) -> Self {
+    /// A bar when stderr is a terminal and `quiet` is false; its length comes with the updates.
+    pub fn new(quiet: bool, what: &str) -> Self {
         if quiet || !std::io::stderr().is_terminal() {
             return Progress(None);
         }
-        let bar = ProgressBar::new(total);
+        let bar = ProgressBar::new(0);
         bar.set_style(
             ProgressStyle::with_template(
                 "{prefix} [{bar:30}] {pos}/{len} steps, {per_sec}, ETA {eta} {msg}",
@@ -25,10 +25,11 @@ impl Progress {
         Progress(Some(bar))
     }
 
-    /// Report `step` at simulated time `t` (cheap: call it every step).
-    pub fn update(&self, step: u64, t: f64) {
+    /// Report `step` of `total` at simulated time `t` (cheap: call it every step).
+    pub fn update(&self, step: u64, total: u64, t: f64) {
         if let Some(b) = &self.0 {
             if step % 500 == 0 {
+                b.set_length(total);
                 b.set_position(step);
                 b.set_message(format!("t = {t:.4} s"));
             }

@@ -120,12 +120,6 @@ impl FreeFall {
         })
     }
 
-    /// Steps the drop needs at most, before a world exists (for progress bars).
-    pub fn max_steps_hint(&self) -> u64 {
-        let t = 2.0 * libm::sqrt(2.0 * self.drop_height_mm * 1e-3 / 9.81) + 0.05;
-        (t / self.dt) as u64 + 1000
-    }
-
     fn lowest_point(&self, world: &World<'_>) -> f64 {
         world
             .spheres()
@@ -285,6 +279,7 @@ impl Rig for FreeFall {
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         // Fall and rebound take at most 2 √(2H/g) plus a margin.
-        self.max_steps_hint()
+        let t = 2.0 * libm::sqrt(2.0 * self.drop_height_mm * 1e-3 / 9.81) + 0.05;
+        (t / self.dt) as u64 + 1000
     }
 }

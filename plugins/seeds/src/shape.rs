@@ -29,7 +29,7 @@
 
 use crate::population::SeedSize;
 use crate::variety::{Dim, Variety};
-use chufa_core::body::{principal_axes, sphere_inertia_tensor};
+use chufa_core::body::principal_axes;
 use chufa_core::glam::{DMat3, DQuat, DVec3};
 use chufa_core::{Clump, Error, MAX_CLUMP_SPHERES, ParamError, ShapeBuilder, SphereDef};
 
@@ -502,7 +502,7 @@ pub fn make_clump(
                 })
                 .map_err(|_| cap)?;
             }
-            let _ = sphere_inertia_tensor; // (the sum-of-spheres alternative lives in chufa-core)
+
             Ok(Clump {
                 spheres: out,
                 mass: rho * v,
