@@ -1,4 +1,4 @@
-//! Walls: infinite planes, finite rectangles and inner cylinder surfaces, each with a material,
+//! Walls: infinite planes, finite rectangles, flat rings and inner cylinder surfaces, each with a material,
 //! a prescribed translation and rotation, and the force and torque they receive.
 
 use glam::DVec3;
@@ -24,6 +24,18 @@ pub enum WallShape {
         u: DVec3,
         /// Half extents along `u` and along `normal × u`, m.
         half_extents: [f64; 2],
+    },
+    /// A two-sided flat ring (edges included): the flange of a shear box ring, whose hole the
+    /// other ring's particles pass through.
+    Annulus {
+        /// Centre, m.
+        center: DVec3,
+        /// Unit normal.
+        normal: DVec3,
+        /// Radius of the hole, m.
+        inner_radius: f64,
+        /// Outer radius, m.
+        outer_radius: f64,
     },
     /// The inside surface of a cylinder (particles inside), open at both ends.
     Cylinder {
@@ -72,6 +84,38 @@ impl WallShape {
                 let dist = off.length();
                 let h = d.dot(normal);
                 let n = if dist > 1e-12 * (half_extents[0] + half_extents[1]) {
+                    off / dist
+                } else if h >= 0.0 {
+                    normal
+                } else {
+                    -normal
+                };
+                Some(WallProximity {
+                    normal: n,
+                    distance: dist,
+                })
+            }
+            WallShape::Annulus {
+                center,
+                normal,
+                inner_radius,
+                outer_radius,
+            } => {
+                let d = p - center;
+                let h = d.dot(normal);
+                let radial = d - h * normal;
+                let rho = radial.length();
+                // Closest point of the ring: the radial distance clamped to [inner, outer]; at
+                // the axis every point of the inner edge is equally close, take any.
+                let dir = if rho > 1e-12 * outer_radius {
+                    radial / rho
+                } else {
+                    normal.any_orthonormal_vector()
+                };
+                let closest = center + dir * rho.clamp(inner_radius, outer_radius);
+                let off = p - closest;
+                let dist = off.length();
+                let n = if dist > 1e-12 * outer_radius {
                     off / dist
                 } else if h >= 0.0 {
                     normal
@@ -142,6 +186,17 @@ impl WallShape {
                 u: (rot * u).normalize(),
                 half_extents,
             },
+            WallShape::Annulus {
+                center,
+                normal,
+                inner_radius,
+                outer_radius,
+            } => WallShape::Annulus {
+                center: tp(center),
+                normal: (rot * normal).normalize(),
+                inner_radius,
+                outer_radius,
+            },
             WallShape::Cylinder {
                 center,
                 axis,
@@ -166,6 +221,11 @@ impl WallShape {
                 half_extents,
                 ..
             } => (center - pivot).length() + libm::hypot(half_extents[0], half_extents[1]),
+            WallShape::Annulus {
+                center,
+                outer_radius,
+                ..
+            } => (center - pivot).length() + outer_radius,
             WallShape::Cylinder {
                 center,
                 radius,
@@ -205,7 +265,9 @@ impl Wall {
     pub fn new(shape: WallShape, material: u8) -> Self {
         let pivot = match shape {
             WallShape::Plane { point, .. } => point,
-            WallShape::Rectangle { center, .. } | WallShape::Cylinder { center, .. } => center,
+            WallShape::Rectangle { center, .. }
+            | WallShape::Annulus { center, .. }
+            | WallShape::Cylinder { center, .. } => center,
         };
         Wall {
             shape,

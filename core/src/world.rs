@@ -618,10 +618,22 @@ impl<'a> World<'a> {
         &self.walls
     }
 
-    /// The walls, to drive them (velocity, angular velocity, enabled).
+    /// The walls, to change anything about them (shape, material, enabled). Forces a pair-list
+    /// rebuild before the next step; to only drive a wall use [`World::set_wall_motion`].
     pub fn walls_mut(&mut self) -> &mut [Wall] {
         self.needs_build = true;
         &mut self.walls
+    }
+
+    /// Set wall `k`'s prescribed velocity and angular velocity (about its pivot). Unlike
+    /// [`World::walls_mut`] this keeps the pair list: the wall's displacement is tracked as it
+    /// moves and triggers a rebuild only when it uses up the skin, so a servo that sets a new
+    /// velocity every step costs nothing extra. Out-of-range `k` is ignored.
+    pub fn set_wall_motion(&mut self, k: usize, velocity: DVec3, angular_velocity: DVec3) {
+        if let Some(w) = self.walls.get_mut(k) {
+            w.velocity = velocity;
+            w.angular_velocity = angular_velocity;
+        }
     }
 
     /// The listed sphere pairs (filter on `active` for contacts).

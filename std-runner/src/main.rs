@@ -136,15 +136,16 @@ enum MassModelArg {
 
 #[derive(Parser)]
 struct RunArgs {
-    /// Rig name (see `chufa rigs`).
+    /// Rig name (see `chufa rigs`; default direct-shear).
     rig: Option<String>,
     /// Seed variety.
     #[arg(long, value_enum, default_value_t = VarietyArg::Jinong1)]
     variety: VarietyArg,
     /// Spheres of the seed model: 1 is the sphere of the mean seed's volume; the paper's counts
     /// (7/9/11, Jinong 2: 9/11/13) use its filling method.
-    #[arg(long, default_value_t = 1)]
-    spheres: usize,
+    /// Default: 9 for direct-shear (the paper's calibration model), 1 for the others.
+    #[arg(long)]
+    spheres: Option<usize>,
     /// Time step and rates: `paper` (5e-7 s as the paper) or `fast` (0.1 of the smallest
     /// sphere's Rayleigh time step).
     #[arg(long, value_enum, default_value_t = ProfileArg::Fast)]
@@ -179,6 +180,9 @@ struct RunArgs {
     /// Stop after N steps with a checkpoint, as an interrupt would (exit 130); needs --out.
     #[arg(long, value_name = "N")]
     stop_after: Option<u64>,
+    /// Print the time, phase and series values to stderr every N steps (for watching a rig).
+    #[arg(long, value_name = "N")]
+    trace_every: Option<u64>,
 }
 
 #[derive(Parser)]
@@ -415,29 +419,143 @@ const INCLINE: &[Spec] = &[
     },
 ];
 
-/// Rigs `chufa run` knows, with their parameter tables.
-const RIGS: &[(&str, &[Spec], &str)] = &[
+/// Material keys of the bulk rigs (Table 7's factors by their `--set` names).
+const BULK_MATERIALS: &[Spec] = &[
+    Spec {
+        key: "seed.shear_modulus_pa",
+        unit: "Pa",
+        default: "measured",
+        kind: number(0.0, true, f64::INFINITY, false),
+        doc: "seed shear modulus (calibrated: 165 MPa, Table 11; Table 7 factor B)",
+    },
+    Spec {
+        key: "seed.poisson_ratio",
+        unit: "1",
+        default: "measured",
+        kind: number(-1.0, true, 0.5, true),
+        doc: "seed Poisson ratio (calibrated: 0.4; Table 7 factor A)",
+    },
+    Spec {
+        key: "seed_seed.static_friction",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, false, f64::INFINITY, false),
+        doc: "seed-seed static friction (calibrated: Section 5.2; Table 7 factor C)",
+    },
+    Spec {
+        key: "seed_seed.rolling_friction",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, false, f64::INFINITY, false),
+        doc: "seed-seed rolling friction (calibrated: 0.05; Table 7 factor E)",
+    },
+    Spec {
+        key: "seed_seed.restitution",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, true, 1.0, false),
+        doc: "seed-seed restitution (calibrated: 0.45; Table 7 factor G)",
+    },
+    Spec {
+        key: "seed_box.static_friction",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, false, f64::INFINITY, false),
+        doc: "seed-box static friction (calibrated PMMA: 0.34, Table 11; Table 7 factor D)",
+    },
+    Spec {
+        key: "seed_box.rolling_friction",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, false, f64::INFINITY, false),
+        doc: "seed-box rolling friction (calibrated: 0.05; Table 7 factor F)",
+    },
+    Spec {
+        key: "seed_box.restitution",
+        unit: "1",
+        default: "measured",
+        kind: number(0.0, true, 1.0, false),
+        doc: "seed-box restitution (calibrated PMMA: 0.55, Table 11; Table 7 factor H)",
+    },
+    Spec {
+        key: "box",
+        unit: "",
+        default: "pmma",
+        kind: Kind::Choice(&["pmma", "steel", "copper"]),
+        doc: "material of the box and plates",
+    },
+];
+
+/// The direct-shear rig's own parameters (materials: [`BULK_MATERIALS`]).
+const DIRECT_SHEAR_OWN: &[Spec] = &[
+    Spec {
+        key: "normal_stress_kpa",
+        unit: "kPa",
+        default: "200",
+        kind: number(0.0, true, 5000.0, false),
+        doc: "normal stress the top plate holds (a list such as 50,100,150,200 runs each and fits Mohr-Coulomb)",
+    },
+    Spec {
+        key: "shear_speed_m_s",
+        unit: "m/s",
+        default: "auto",
+        kind: number(0.0, true, 1.0, false),
+        doc: "speed of the lower box (auto: paper 0.002; fast: inertial number 5e-4, at least 0.002)",
+    },
+    Spec {
+        key: "shear_displacement_mm",
+        unit: "mm",
+        default: "auto",
+        kind: number(0.0, true, 24.72, false),
+        doc: "how far the lower box moves (auto: 19, the paper's 0.002 m/s from 2.5 s to 12 s)",
+    },
+    Spec {
+        key: "sample_mass_g",
+        unit: "g",
+        default: "auto",
+        kind: number(0.0, true, f64::INFINITY, false),
+        doc: "mass of seeds poured in (auto: 45 % of the box volume in solid seed)",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
+    },
+];
+
+/// Rigs `chufa run` knows, with their parameter tables (concatenated).
+const RIGS: &[(&str, &[&[Spec]], &str)] = &[
+    (
+        "direct-shear",
+        &[DIRECT_SHEAR_OWN, BULK_MATERIALS],
+        "split cylindrical shear box (61.8 mm x 20 mm), poured, servo-loaded and sheared; peak shear stress (Section 5.1)",
+    ),
     (
         "free-fall",
-        FREE_FALL,
+        &[FREE_FALL],
         "a seed dropped on a plate; restitution = sqrt(h/H) (paper eq. 6)",
     ),
     (
         "pendulum",
-        PENDULUM,
+        &[PENDULUM],
         "seed-seed impact at the bottom of a pendulum swing; restitution by eq. 7",
     ),
     (
         "incline",
-        INCLINE,
+        &[INCLINE],
         "nine seeds fixed to a plate on a tilting plate; friction = tan of the sliding angle (eq. 8)",
     ),
 ];
 
-fn rig_specs(name: &str) -> Result<&'static [Spec], BadInput> {
-    RIGS.iter().find(|(n, _, _)| *n == name).map(|(_, s, _)| *s).ok_or_else(|| {
-        BadInput(format!("unknown rig {name:?} (valid: free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
-    })
+fn rig_specs(name: &str) -> Result<Vec<Spec>, BadInput> {
+    RIGS.iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, s, _)| s.concat())
+        .ok_or_else(|| {
+            BadInput(format!("unknown rig {name:?} (valid: direct-shear, free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
+        })
 }
 
 /// Any rig `chufa run` drives.
@@ -446,6 +564,7 @@ enum AnyRig {
     FreeFall(FreeFall),
     Pendulum(chufa_rigs::Pendulum),
     Incline(chufa_rigs::Incline),
+    DirectShear(Box<chufa_rigs::DirectShear>),
 }
 
 macro_rules! each_rig {
@@ -454,6 +573,7 @@ macro_rules! each_rig {
             AnyRig::FreeFall($r) => $e,
             AnyRig::Pendulum($r) => $e,
             AnyRig::Incline($r) => $e,
+            AnyRig::DirectShear($r) => $e,
         }
     };
 }
@@ -509,6 +629,7 @@ impl AnyRig {
             AnyRig::FreeFall(r) => r.dt,
             AnyRig::Pendulum(r) => r.dt,
             AnyRig::Incline(r) => r.dt,
+            AnyRig::DirectShear(r) => r.dt,
         }
     }
     fn set_dt(&mut self, dt: f64) {
@@ -516,7 +637,34 @@ impl AnyRig {
             AnyRig::FreeFall(r) => r.dt = dt,
             AnyRig::Pendulum(r) => r.dt = dt,
             AnyRig::Incline(r) => r.dt = dt,
+            AnyRig::DirectShear(r) => r.dt = dt,
         }
+    }
+
+    /// The value a bulk rig resolved for a parameter left to it (calibrated materials, auto
+    /// speeds), for the run's JSON.
+    fn resolved(&self, key: &str) -> Option<Value> {
+        let AnyRig::DirectShear(r) = self else {
+            return None;
+        };
+        let t = &r.materials;
+        let seed = t.material(materials::SEED)?;
+        let pair = |b: u8| t.interaction(materials::SEED, b);
+        Some(match key {
+            "seed.shear_modulus_pa" => json!(seed.shear_modulus()),
+            "seed.poisson_ratio" => json!(seed.poisson_ratio),
+            "seed_seed.static_friction" => json!(pair(materials::SEED)?.static_friction),
+            "seed_seed.rolling_friction" => json!(pair(materials::SEED)?.rolling_friction),
+            "seed_seed.restitution" => json!(pair(materials::SEED)?.restitution),
+            "seed_box.static_friction" => json!(pair(r.box_material)?.static_friction),
+            "seed_box.rolling_friction" => json!(pair(r.box_material)?.rolling_friction),
+            "seed_box.restitution" => json!(pair(r.box_material)?.restitution),
+            "normal_stress_kpa" => json!(r.normal_stress_pa * 1e-3),
+            "shear_speed_m_s" => json!(r.shear_speed_m_s),
+            "shear_displacement_mm" => json!(r.shear_displacement_m * 1e3),
+            "sample_mass_g" => json!(r.sample_mass_kg * 1e3),
+            _ => return None,
+        })
     }
 
     /// The model input the rig's measurement should recover: (output key, value, source).
@@ -549,12 +697,25 @@ impl AnyRig {
                     .unwrap_or(f64::NAN),
                 "Table 5",
             ),
+            AnyRig::DirectShear(r) => match r.variety.shear_test() {
+                Some(t) if (r.normal_stress_pa - 200e3).abs() < 1.0 => (
+                    "max_shear_stress_kpa",
+                    t.max_shear_strength_kpa,
+                    "Table 6, measured at 200 kPa",
+                ),
+                Some(t) => (
+                    "max_shear_stress_kpa",
+                    t.strength_at_kpa(r.normal_stress_pa * 1e-3),
+                    "Table 6's Mohr-Coulomb line",
+                ),
+                None => ("max_shear_stress_kpa", f64::NAN, "no measurement"),
+            },
         }
     }
 }
 
 fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
-    let rig = a.rig.as_deref().unwrap_or("free-fall");
+    let rig = a.rig.as_deref().unwrap_or("direct-shear");
     let specs = rig_specs(rig)?;
     let config = match &a.config {
         Some(path) => Some(
@@ -563,7 +724,6 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         ),
         None => None,
     };
-    let values = params::resolve(specs, rig, config.as_deref(), &a.set).map_err(BadInput)?;
     if a.series_every == 0 {
         return Err(BadInput(
             "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
@@ -572,26 +732,168 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     if (a.checkpoint_every > 0 || a.stop_after.is_some()) && a.out.is_none() {
         return Err(BadInput("--checkpoint-every and --stop-after need --out DIR (checkpoints go to DIR/checkpoint.bin)".into()));
     }
-    let req = RunRequest {
-        rig: rig.to_string(),
-        variety: a.variety.variety().key().to_string(),
-        spheres: a.spheres,
-        profile: a.profile,
-        seed: a.seed,
-        params: values,
-        vtk_every: a.vtk_every,
-        series_every: a.series_every,
-        checkpoint_every: a.checkpoint_every,
-        out: a.out.clone(),
-    };
-    drive(&req, a.threads, a.json, a.stop_after, None)
+    // A `--set KEY=V1,V2,...` is a sweep: one run per value (e.g. the normal stresses of a shear
+    // test, which then also get a Mohr-Coulomb fit).
+    let lists: Vec<usize> = (0..a.set.len())
+        .filter(|&i| {
+            a.set[i]
+                .split_once('=')
+                .is_some_and(|(_, v)| v.contains(','))
+        })
+        .collect();
+    if lists.len() > 1 {
+        return Err(BadInput(format!(
+            "--set: only one parameter can take a list of values (given: {})",
+            lists
+                .iter()
+                .map(|&i| a.set[i].as_str())
+                .collect::<Vec<_>>()
+                .join("; ")
+        )));
+    }
+    let mut cases: Vec<(Option<(String, String)>, Vec<String>)> = Vec::new();
+    match lists.first() {
+        None => cases.push((None, a.set.clone())),
+        Some(&i) => {
+            let (key, list) = a.set[i].split_once('=').expect("filtered above");
+            for v in list.split(',').map(str::trim) {
+                let mut sets = a.set.clone();
+                sets[i] = format!("{key}={v}");
+                cases.push((Some((key.trim().to_string(), v.to_string())), sets));
+            }
+            if a.stop_after.is_some() {
+                return Err(BadInput(
+                    "--stop-after stops one run; a sweep runs several (resume each case from DIR/KEY=VALUE/checkpoint.bin)".into(),
+                ));
+            }
+        }
+    }
+    // Every case is checked before any runs.
+    let mut reqs = Vec::new();
+    for (label, sets) in &cases {
+        let values = params::resolve(&specs, rig, config.as_deref(), sets).map_err(BadInput)?;
+        let out = match (&a.out, label) {
+            (Some(dir), Some((k, v))) => Some(dir.join(format!("{k}={v}"))),
+            (out, _) => out.clone(),
+        };
+        let req = RunRequest {
+            rig: rig.to_string(),
+            variety: a.variety.variety().key().to_string(),
+            spheres: a
+                .spheres
+                .unwrap_or(if rig == "direct-shear" { 9 } else { 1 }),
+            profile: a.profile,
+            seed: a.seed,
+            params: values,
+            vtk_every: a.vtk_every,
+            series_every: a.series_every,
+            checkpoint_every: a.checkpoint_every,
+            out,
+        };
+        build_rig(&req)?;
+        reqs.push(req);
+    }
+    if cases.len() == 1 {
+        let (code, j) = drive(
+            &reqs[0],
+            a.threads,
+            a.json,
+            a.stop_after,
+            None,
+            a.trace_every,
+        )?;
+        print_json(a.json, j.as_ref());
+        return Ok(code);
+    }
+    let (key, _) = cases[0].0.clone().expect("a sweep");
+    let mut results = Vec::new();
+    for req in &reqs {
+        let (code, j) = drive(req, a.threads, a.json, None, None, a.trace_every)?;
+        match j {
+            Some(j) if code == ExitCode::SUCCESS => results.push(j),
+            _ => return Ok(code),
+        }
+    }
+    let j = sweep_json(rig, &key, &results, reqs[0].variety.as_str());
+    if let Some(dir) = &a.out {
+        let text = serde_json::to_string_pretty(&j).expect("serialisable") + "\n";
+        if let Err(e) = files::write_atomic(&dir.join("result.json"), text.as_bytes()) {
+            eprintln!("error: writing into --out {}: {e}", dir.display());
+            return Ok(ExitCode::from(3));
+        }
+    }
+    if a.json {
+        print_json(true, Some(&j));
+    } else if let Some(mc) = j["outputs"].as_object().filter(|o| !o.is_empty()) {
+        println!("Mohr-Coulomb fit over {} normal stresses:", results.len());
+        for (k, v) in mc {
+            println!("  {k} = {v:.4}");
+        }
+        if let Some(m) = j.get("measured") {
+            println!("  measured (Table 6): {m}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Print a run's JSON object on stdout (with `--json`).
+fn print_json(json_out: bool, j: Option<&Value>) {
+    if let (true, Some(j)) = (json_out, j) {
+        println!("{}", serde_json::to_string_pretty(j).expect("serialisable"));
+    }
+}
+
+/// The JSON of a sweep: every case, and for direct shear over normal stresses the Mohr-Coulomb
+/// fit beside the variety's measured one.
+fn sweep_json(rig: &str, key: &str, cases: &[Value], variety: &str) -> Value {
+    let values: Vec<Value> = cases
+        .iter()
+        .map(|c| c["parameters"][key]["value"].clone())
+        .collect();
+    let mut outputs = serde_json::Map::new();
+    let mut measured = Value::Null;
+    if rig == "direct-shear" && key == "normal_stress_kpa" {
+        let points: Vec<(f64, f64)> = cases
+            .iter()
+            .filter_map(|c| {
+                Some((
+                    c["parameters"][key]["value"].as_f64()?,
+                    c["outputs"]["max_shear_stress_kpa"].as_f64()?,
+                ))
+            })
+            .collect();
+        if let Some((c, phi, r2)) = chufa_rigs::direct_shear::mohr_coulomb(&points) {
+            outputs.insert("cohesion_kpa".into(), json!(c));
+            outputs.insert("internal_friction_angle_deg".into(), json!(phi));
+            outputs.insert("r_squared".into(), json!(r2));
+        }
+        if let Some(t) = chufa_seeds::by_key(variety).and_then(|v| v.shear_test()) {
+            measured = json!({
+                "cohesion_kpa": t.cohesion_kpa,
+                "internal_friction_angle_deg": t.internal_friction_angle_deg,
+                "max_shear_strength_kpa": t.max_shear_strength_kpa,
+                "source": "Table 6",
+            });
+        }
+    }
+    let wall: f64 = cases.iter().filter_map(|c| c["wall_time_s"].as_f64()).sum();
+    json!({
+        "rig": rig,
+        "sweep": {"key": key, "values": values},
+        "cases": cases,
+        "outputs": outputs,
+        "measured": measured,
+        "wall_time_s": wall,
+    })
 }
 
 fn resume(a: ResumeArgs) -> Result<ExitCode, BadInput> {
     let ck: RunCheckpoint = checkpoint::read(&a.checkpoint)
         .map_err(|e| BadInput(format!("{}: {e}", a.checkpoint.display())))?;
     let req = ck.run.clone();
-    drive(&req, a.threads, a.json, None, Some(ck))
+    let (code, j) = drive(&req, a.threads, a.json, None, Some(ck), None)?;
+    print_json(a.json, j.as_ref());
+    Ok(code)
 }
 
 /// The seed model of a request: the sphere of the mean seed's volume (one sphere), or the paper's
@@ -640,7 +942,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         ))
     })?;
     let (seed, orientation, d_eq) = seed_model(variety, req)?;
-    let smallest = seed
+    let mut smallest = seed
         .spheres
         .iter()
         .map(|s| s.radius)
@@ -692,6 +994,46 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             .map_err(bad)?;
             (AnyRig::Incline(i), 0.1)
         }
+        // Bulk rigs: 0.3 of the Rayleigh step (EDEM's recommended 20-40 %); the fast profile's
+        // agreement with the paper's 5e-7 s is measured in tests/tests/bulk.rs.
+        "direct-shear" => {
+            let (mats, box_mat) = bulk_materials(variety, &req.params)?;
+            let pour = chufa_rigs::Pour::new(seed, volume_cv(variety), req.seed).map_err(bad)?;
+            let paper = req.profile == ProfileArg::Paper;
+            let disp_mm = n("shear_displacement_mm").unwrap_or(19.0);
+            let mass_kg = n("sample_mass_g").map_or_else(
+                || chufa_rigs::DirectShear::default_sample_mass(variety.density_kg_m3()),
+                |g| g * 1e-3,
+            );
+            let timing = if paper {
+                chufa_rigs::Timing::Fixed {
+                    load_at_s: 2.0,
+                    shear_at_s: 2.5,
+                }
+            } else {
+                chufa_rigs::Timing::Settled
+            };
+            let mut ds = chufa_rigs::DirectShear::new(
+                variety,
+                mats,
+                box_mat,
+                pour,
+                n("normal_stress_kpa").unwrap_or(200.0) * 1e3,
+                0.002,
+                disp_mm * 1e-3,
+                mass_kg,
+                timing,
+                1e-5,
+            )
+            .map_err(bad)?;
+            ds.shear_speed_m_s = match n("shear_speed_m_s") {
+                Some(v) => v,
+                None if paper => 0.002,
+                None => ds.speed_for_inertial_number(5e-4).max(0.002),
+            };
+            smallest = ds.pour.smallest_radius();
+            (AnyRig::DirectShear(Box::new(ds)), 0.3)
+        }
         other => {
             return Err(rig_specs(other)
                 .err()
@@ -714,6 +1056,49 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     Ok((rig, d_eq))
 }
 
+/// Coefficient of variation of a variety's seed volume: Table 2's sds propagated as independent.
+fn volume_cv(v: &dyn Variety) -> f64 {
+    let d = v.dimensions();
+    let cv = |s: chufa_seeds::variety::SizeStat| s.sd_mm / s.mean_mm;
+    (cv(d.length).powi(2) + cv(d.width).powi(2) + cv(d.thickness).powi(2)).sqrt()
+}
+
+/// The calibrated material table of a variety (Table 11) with the bulk rigs' `--set` overrides,
+/// and the box material's index.
+fn bulk_materials(
+    v: &'static dyn Variety,
+    p: &std::collections::BTreeMap<String, params::Param>,
+) -> Result<(chufa_core::MaterialTable, u8), BadInput> {
+    use chufa_core::{Interaction, Material};
+    let n = |k: &str| params::number(p, k);
+    let bad = |e: chufa_core::Error| BadInput(e.to_string());
+    let mut t =
+        chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).map_err(bad)?;
+    let box_mat = plate_from(params::word(p, "box").unwrap_or("pmma"))?.material();
+    let cal = v.calibrated();
+    let seed = Material::from_shear_modulus(
+        n("seed.shear_modulus_pa").unwrap_or(cal.shear_modulus_pa),
+        n("seed.poisson_ratio").unwrap_or(cal.poisson_ratio),
+        v.density_kg_m3(),
+    )
+    .map_err(|e| BadInput(format!("seed material: {e}")))?;
+    t.set_material(materials::SEED, seed).map_err(bad)?;
+    for (prefix, other) in [("seed_seed", materials::SEED), ("seed_box", box_mat)] {
+        let old = t
+            .interaction(materials::SEED, other)
+            .ok_or_else(|| BadInput(format!("{prefix}: no interaction in the table")))?;
+        let k = |f: &str| n(&format!("{prefix}.{f}"));
+        let new = Interaction::new(
+            k("restitution").unwrap_or(old.restitution),
+            k("static_friction").unwrap_or(old.static_friction),
+            k("rolling_friction").unwrap_or(old.rolling_friction),
+        )
+        .map_err(|e| BadInput(format!("{prefix}: {e}")))?;
+        t.set_pair(materials::SEED, other, new).map_err(bad)?;
+    }
+    Ok((t, box_mat))
+}
+
 /// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
 /// from `resume`.
 fn drive(
@@ -722,7 +1107,8 @@ fn drive(
     json_out: bool,
     stop_after: Option<u64>,
     resume: Option<RunCheckpoint>,
-) -> Result<ExitCode, BadInput> {
+    trace_every: Option<u64>,
+) -> Result<(ExitCode, Option<Value>), BadInput> {
     if n_threads == 0 || n_threads > 256 {
         return Err(BadInput(format!(
             "--threads {n_threads} is outside 1..=256"
@@ -761,6 +1147,25 @@ fn drive(
         resume.as_ref().map(|c| &c.world),
         |w, rig| {
             bar.update(w.step_count(), rig.max_steps(w), w.time());
+            if let Some(every) = trace_every.filter(|&e| e > 0 && w.step_count() % e == 0) {
+                let mut v = vec![0.0; rig.series().len()];
+                rig.sample(w, &mut v);
+                let cols: Vec<String> = rig
+                    .series()
+                    .iter()
+                    .zip(&v)
+                    .map(|(s, x)| format!("{}={x:.5}", s.key))
+                    .collect();
+                eprintln!(
+                    "step {} t={:.5} s phase={} ke={:.3e} J {}",
+                    w.step_count(),
+                    w.time(),
+                    rig.phase(),
+                    w.kinetic_energy(),
+                    cols.join(" ")
+                );
+                let _ = every;
+            }
             if let Some(f) = files.as_mut() {
                 if let Err(e) = f.observe(w, rig) {
                     io_error = Some(e);
@@ -800,14 +1205,14 @@ fn drive(
     bar.finish();
     if let Some(e) = io_error {
         eprintln!("error: writing into --out: {e}");
-        return Ok(ExitCode::from(3));
+        return Ok((ExitCode::from(3), None));
     }
     let out = match result {
         Ok(o) => o,
         Err(chufa::RunError::Setup(e)) => return Err(BadInput(e.to_string())),
         Err(e) => {
             eprintln!("error: {e}");
-            return Ok(ExitCode::from(3));
+            return Ok((ExitCode::from(3), None));
         }
     };
     if let Some(step) = interrupted_at {
@@ -818,7 +1223,7 @@ fn drive(
             ),
             None => eprintln!("interrupted at step {step} (no --out DIR, so no checkpoint)"),
         }
-        return Ok(ExitCode::from(130));
+        return Ok((ExitCode::from(130), None));
     }
     let get = |k: &str| {
         out.outputs
@@ -843,7 +1248,7 @@ fn drive(
             ("seed_plate.static_friction", _) => json!(plate_pair.map(|p| p.static_friction)),
             ("seed.youngs_modulus_pa", _) => json!(seed_m.youngs_modulus),
             ("seed.poisson_ratio", _) => json!(seed_m.poisson_ratio),
-            _ => Value::Null,
+            _ => ff.resolved(spec.key).unwrap_or(Value::Null),
         };
         resolved.push((spec.key, value, spec.unit));
     }
@@ -859,15 +1264,10 @@ fn drive(
     if let (Some(f), Some(dir)) = (&files, &req.out) {
         if let Err(e) = f.finish(&j, ff.name()) {
             eprintln!("error: writing into --out {}: {e}", dir.display());
-            return Ok(ExitCode::from(3));
+            return Ok((ExitCode::from(3), None));
         }
     }
-    if json_out {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&j).expect("serialisable")
-        );
-    } else {
+    if !json_out {
         let model = if req.spheres == 1 {
             format!(
                 "the sphere of the mean seed's volume, d = {:.2} mm",
@@ -881,11 +1281,19 @@ fn drive(
             let unit = if o.unit == "1" { "" } else { o.unit };
             println!("  {} = {:.4} {unit}", o.key, get(o.key));
         }
-        println!(
-            "  {input_key}: measured {:.4} against the model input {:.2} ({input_source})",
-            get(input_key),
-            input_value
-        );
+        if matches!(ff, AnyRig::DirectShear(_)) {
+            println!(
+                "  {input_key}: simulated {:.2} kPa against the paper's measured {:.2} kPa ({input_source})",
+                get(input_key),
+                input_value
+            );
+        } else {
+            println!(
+                "  {input_key}: measured {:.4} against the model input {:.2} ({input_source})",
+                get(input_key),
+                input_value
+            );
+        }
         println!(
             "  {} steps of {:.2e} s in {:.3} s wall time",
             out.steps,
@@ -899,7 +1307,7 @@ fn drive(
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
+    Ok((ExitCode::SUCCESS, Some(j)))
 }
 
 fn run_json(out: &Outcome, params: &[(&str, Value, &str)]) -> Value {
@@ -940,7 +1348,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             spheres: 1,
             profile: ProfileArg::Fast,
             seed: 1,
-            params: params::resolve(specs, name, None, &[]).map_err(BadInput)?,
+            params: params::resolve(&specs.concat(), name, None, &[]).map_err(BadInput)?,
             vtk_every: 0,
             series_every: 1,
             checkpoint_every: 0,
@@ -948,7 +1356,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
         };
         let (probe, _) = build_rig(&req)?;
         all.push(
-            json!({"rig": name, "doc": doc, "parameters": params::describe(specs),
+            json!({"rig": name, "doc": doc, "parameters": params::describe(&specs.concat()),
             "outputs": outputs(probe.outputs()), "series": outputs(probe.series())}),
         );
     }
@@ -960,7 +1368,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             let r: Vec<&Value> = all.iter().filter(|r| r["rig"] == name).collect();
             if r.is_empty() {
                 return Err(BadInput(format!(
-                    "unknown rig {name:?} (valid: free-fall, pendulum, incline, settled-box)"
+                    "unknown rig {name:?} (valid: direct-shear, free-fall, pendulum, incline, settled-box)"
                 )));
             }
             r

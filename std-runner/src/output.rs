@@ -247,6 +247,31 @@ pub fn walls_vtp(world: &World<'_>) -> String {
                 ));
                 wall_id.push(k);
             }
+            WallShape::Annulus {
+                center,
+                normal,
+                inner_radius,
+                outer_radius,
+            } => {
+                let e1 = normal.any_orthonormal_vector();
+                let e2 = normal.cross(e1);
+                let seg = 32;
+                for i in 0..seg {
+                    let a0 = std::f64::consts::TAU * i as f64 / seg as f64;
+                    let a1 = std::f64::consts::TAU * (i + 1) as f64 / seg as f64;
+                    let d0 = e1 * a0.cos() + e2 * a0.sin();
+                    let d1 = e1 * a1.cos() + e2 * a1.sin();
+                    let base = points.len();
+                    points.extend([
+                        center + d0 * inner_radius,
+                        center + d1 * inner_radius,
+                        center + d1 * outer_radius,
+                        center + d0 * outer_radius,
+                    ]);
+                    polys.push((base..base + 4).collect());
+                    wall_id.push(k);
+                }
+            }
             WallShape::Cylinder {
                 center,
                 axis,

@@ -8,7 +8,26 @@ fn chufa() -> Command {
 
 #[test]
 fn default_run_is_a_real_rig_with_a_readable_result() {
-    let out = chufa().args(["run", "--json"]).output().unwrap();
+    // `chufa run` alone is the README's first command: direct shear of Jinong 1, 9 spheres,
+    // 200 kPa, fast profile, printed beside the paper's measured 118.23 kPa.
+    let human = chufa().arg("run").output().unwrap();
+    assert!(
+        human.status.success(),
+        "{}",
+        String::from_utf8_lossy(&human.stderr)
+    );
+    let text = String::from_utf8_lossy(&human.stdout);
+    for needle in ["direct-shear", "9-sphere", "max_shear_stress_kpa", "118.23"] {
+        assert!(text.contains(needle), "missing {needle:?} in:\n{text}");
+    }
+}
+
+#[test]
+fn free_fall_json_holds_every_key() {
+    let out = chufa()
+        .args(["run", "free-fall", "--json"])
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -23,18 +42,18 @@ fn default_run_is_a_real_rig_with_a_readable_result() {
     for k in ["parameters", "particles", "spheres", "steps", "wall_time_s"] {
         assert!(!j[k].is_null(), "missing key {k}");
     }
-    let human = chufa().output().unwrap();
-    assert!(human.status.success());
-    assert!(String::from_utf8_lossy(&human.stdout).contains("restitution"));
 }
 
 #[test]
 fn bad_input_exits_2_and_names_the_field() {
     for (args, needle) in [
         (vec!["run", "no-such-rig"], "unknown rig"),
-        (vec!["run", "--set", "drop_height_mm=-5"], "drop_height_mm"),
-        (vec!["run", "--set", "plate=wood"], "plate"),
-        (vec!["run", "--set", "height=5"], "closest: "),
+        (
+            vec!["run", "free-fall", "--set", "drop_height_mm=-5"],
+            "drop_height_mm",
+        ),
+        (vec!["run", "free-fall", "--set", "plate=wood"], "plate"),
+        (vec!["run", "free-fall", "--set", "height=5"], "closest: "),
         (vec!["bench", "--threads", "0"], "--threads"),
     ] {
         let out = chufa().args(&args).output().unwrap();
@@ -209,6 +228,7 @@ fn run_out_dir_holds_result_series_plot_and_paraview_files() {
     let out = chufa()
         .args([
             "run",
+            "free-fall",
             "--json",
             "--vtk-every",
             "5000",
@@ -256,7 +276,7 @@ fn run_out_dir_holds_result_series_plot_and_paraview_files() {
     );
     // Same result on one thread, bit for bit.
     let one = chufa()
-        .args(["run", "--json", "--threads", "1"])
+        .args(["run", "free-fall", "--json", "--threads", "1"])
         .output()
         .unwrap();
     let one: serde_json::Value = serde_json::from_slice(&one.stdout).unwrap();
@@ -270,14 +290,21 @@ fn interrupted_run_resumes_to_the_uninterrupted_result() {
     let (a, b) = (base.join("a"), base.join("b"));
     let _ = std::fs::remove_dir_all(&base);
     let full = chufa()
-        .args(["run", "--json", "--out"])
+        .args(["run", "free-fall", "--json", "--out"])
         .arg(&a)
         .output()
         .unwrap();
     assert!(full.status.success());
     // Stop in the middle of the impact (it starts near step 14,280).
     let stopped = chufa()
-        .args(["run", "--json", "--stop-after", "14300", "--out"])
+        .args([
+            "run",
+            "free-fall",
+            "--json",
+            "--stop-after",
+            "14300",
+            "--out",
+        ])
         .arg(&b)
         .output()
         .unwrap();
@@ -322,25 +349,34 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
     let cfg_arg = cfg.to_string_lossy().to_string();
     for (args, needle) in [
         (
-            vec!["run", "--set", "drop_hieght_mm=5"],
+            vec!["run", "free-fall", "--set", "drop_hieght_mm=5"],
             "closest: drop_height_mm",
         ),
         (
-            vec!["run", "--set", "seed_plate.restitution=0"],
+            vec!["run", "free-fall", "--set", "seed_plate.restitution=0"],
             "seed_plate.restitution = 0 is outside the valid range (0, 1]",
         ),
         (
-            vec!["run", "--set", "seed_plate.static_friction=-0.1"],
+            vec![
+                "run",
+                "free-fall",
+                "--set",
+                "seed_plate.static_friction=-0.1",
+            ],
             "[0, inf)",
         ),
         (
-            vec!["run", "--set", "seed.youngs_modulus_pa=-5e6"],
+            vec!["run", "free-fall", "--set", "seed.youngs_modulus_pa=-5e6"],
             "seed.youngs_modulus_pa = -5000000",
         ),
-        (vec!["run", "--set", "seed.poisson_ratio=0.5"], "(-1, 0.5)"),
+        (
+            vec!["run", "free-fall", "--set", "seed.poisson_ratio=0.5"],
+            "(-1, 0.5)",
+        ),
         (
             vec![
                 "run",
+                "free-fall",
                 "--set",
                 "dt_s=1.4e-4",
                 "--set",
@@ -349,15 +385,18 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             "Rayleigh time step of this seed is",
         ),
         (
-            vec!["run", "--set", "drop_height_mm=abc"],
+            vec!["run", "free-fall", "--set", "drop_height_mm=abc"],
             "is not a number",
         ),
-        (vec!["run", "--config", &cfg_arg], "wrong type"),
+        (vec!["run", "free-fall", "--config", &cfg_arg], "wrong type"),
         (
-            vec!["run", "--config", "/no/such/file.toml"],
+            vec!["run", "free-fall", "--config", "/no/such/file.toml"],
             "--config /no/such/file.toml",
         ),
-        (vec!["run", "--stop-after", "10"], "need --out DIR"),
+        (
+            vec!["run", "free-fall", "--stop-after", "10"],
+            "need --out DIR",
+        ),
     ] {
         let out = chufa().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -377,6 +416,7 @@ fn a_blow_up_exits_3_with_a_diagnosis() {
     let out = chufa()
         .args([
             "run",
+            "free-fall",
             "--set",
             "seed.youngs_modulus_pa=1e5",
             "--set",

@@ -8,16 +8,23 @@
 //! - [`Pendulum`]: seed–seed impact, e by eq. 7.
 //! - [`Incline`]: nine seeds fixed to a plate on a slowly tilting plate; μ = tan θ at sliding
 //!   (eq. 8).
+//! - [`DirectShear`]: the split cylindrical shear box of Section 5.1, poured, servo-loaded and
+//!   sheared; peak shear stress, and [`direct_shear::mohr_coulomb`] over several stresses.
+//! - [`pour`]: filling containers with a seed population (normal in volume).
 #![no_std]
 
+pub mod direct_shear;
 pub mod free_fall;
 pub mod incline;
 pub mod pendulum;
+pub mod pour;
 pub mod settled_box;
 pub mod splitmix;
 
+pub use direct_shear::{DirectShear, Timing};
 pub use free_fall::{FreeFall, Overrides};
 pub use incline::Incline;
 pub use pendulum::Pendulum;
+pub use pour::{Pour, Region};
 pub use settled_box::{Particle, SettledBox};
 pub use splitmix::SplitMix64;

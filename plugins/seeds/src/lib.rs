@@ -16,5 +16,6 @@ pub use shape::{
     Ellipsoid, Fidelity, Filling, GreedyFilling, MassMode, PaperFilling, SeedDescription, SeedShape,
 };
 pub use variety::{
-    BUILTIN, Jinong1, Jinong2, Jinong3, ParameterSet, Surface, Variety, by_key, material_table,
+    BUILTIN, Jinong1, Jinong2, Jinong3, ParameterSet, ShearTest, Surface, Variety, by_key,
+    material_table,
 };

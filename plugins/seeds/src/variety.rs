@@ -123,6 +123,25 @@ pub struct Calibrated {
     pub pmma: Interaction,
 }
 
+/// A measured direct shear test (paper Table 6): three repeats at 50, 100, 150 and 200 kPa.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShearTest {
+    /// Maximum shear strength (at 200 kPa, the highest stress), kPa.
+    pub max_shear_strength_kpa: f64,
+    /// Fitted internal friction angle, °.
+    pub internal_friction_angle_deg: f64,
+    /// Fitted cohesion, kPa.
+    pub cohesion_kpa: f64,
+}
+
+impl ShearTest {
+    /// The Mohr–Coulomb line of the measurement at `normal_stress_kpa`, kPa.
+    pub fn strength_at_kpa(&self, normal_stress_kpa: f64) -> f64 {
+        self.cohesion_kpa
+            + normal_stress_kpa * libm::tan(self.internal_friction_angle_deg.to_radians())
+    }
+}
+
 /// Everything chufa needs to know about a seed variety. Implement it to add a crop.
 pub trait Variety: Sync {
     /// Key as the command line spells it (`jinong1`).
@@ -165,6 +184,10 @@ pub trait Variety: Sync {
     fn paper_sphere_counts(&self) -> &'static [usize];
     /// Axis assignment of the filling method.
     fn axes(&self) -> Axes;
+    /// The measured direct shear test, if there is one.
+    fn shear_test(&self) -> Option<ShearTest> {
+        None
+    }
 }
 
 /// Which parameter set a material table holds.
@@ -226,7 +249,8 @@ macro_rules! jinong {
      rel: [$lw0:expr, $lk:expr, $lr:expr, $tw0:expr, $tk:expr, $tr:expr],
      e: $e:expr, e_seed: $es:expr, e_surf: [$ep:expr, $est:expr, $ec:expr],
      mu_surf: [$mp:expr, $mst:expr, $mc2:expr], mu_seed: $mss:expr,
-     counts: $counts:expr, axes: ($ma:ident, $mi:ident, $mn:ident)) => {
+     counts: $counts:expr, axes: ($ma:ident, $mi:ident, $mn:ident),
+     shear: [$tmax:expr, $phi:expr, $coh:expr]) => {
         #[doc = concat!("The tiger nut variety ", $name, " (Xu et al.: Tables 1–5, 11; Section 5.2).")]
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
         pub struct $ty;
@@ -299,6 +323,13 @@ macro_rules! jinong {
             fn axes(&self) -> Axes {
                 Axes { major: Dim::$ma, middle: Dim::$mi, minor: Dim::$mn }
             }
+            fn shear_test(&self) -> Option<ShearTest> {
+                Some(ShearTest {
+                    max_shear_strength_kpa: $tmax,
+                    internal_friction_angle_deg: $phi,
+                    cohesion_kpa: $coh,
+                })
+            }
         }
     };
 }
@@ -308,21 +339,24 @@ jinong!(Jinong1, "jinong1", "Jinong 1", rho: 1340.0, moisture: 28.8, tsw: 427.0,
     rel: [5.9814, 0.0004, 0.9516, 5.984, 0.0005, 0.892],
     e: 3.53e7, e_seed: 0.28, e_surf: [0.41, 0.65, 0.58],
     mu_surf: [0.42, 0.40, 0.41], mu_seed: 0.55,
-    counts: [7, 9, 11], axes: (Length, Width, Thickness));
+    counts: [7, 9, 11], axes: (Length, Width, Thickness),
+    shear: [118.23, 27.03, 14.11]);
 
 jinong!(Jinong2, "jinong2", "Jinong 2", rho: 1270.0, moisture: 28.4, tsw: 406.0,
     dims: [8.02, 0.62, 13.70, 1.71, 5.80, 0.65],
     rel: [9.3913, 0.0002, 0.9334, 9.4943, 0.0003, 0.8844],
     e: 5.55e7, e_seed: 0.34, e_surf: [0.42, 0.75, 0.64],
     mu_surf: [0.40, 0.39, 0.39], mu_seed: 0.35,
-    counts: [9, 11, 13], axes: (Width, Length, Thickness));
+    counts: [9, 11, 13], axes: (Width, Length, Thickness),
+    shear: [136.67, 31.43, 6.88]);
 
 jinong!(Jinong3, "jinong3", "Jinong 3", rho: 1190.0, moisture: 35.8, tsw: 809.0,
     dims: [11.86, 1.37, 11.45, 1.56, 9.49, 1.56],
     rel: [7.9676, 0.0002, 0.893, 8.1707, 0.0002, 0.8217],
     e: 1.46e8, e_seed: 0.50, e_surf: [0.55, 0.79, 0.68],
     mu_surf: [0.34, 0.35, 0.38], mu_seed: 0.35,
-    counts: [7, 9, 11], axes: (Width, Length, Thickness));
+    counts: [7, 9, 11], axes: (Width, Length, Thickness),
+    shear: [105.76, 25.83, 14.49]);
 
 /// The built-in varieties.
 pub static BUILTIN: [&dyn Variety; 3] = [&Jinong1, &Jinong2, &Jinong3];
