@@ -689,8 +689,8 @@ pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
         .collect();
 
     let mut rows = Vec::new();
-    for (line, text) in lines {
-        let cells: Vec<&str> = text.split(delimiter).map(unquote).collect();
+    for (line, content) in lines {
+        let cells: Vec<&str> = content.split(delimiter).map(unquote).collect();
         if cells.len() != names.len() {
             return Err(DoeError::RaggedRow {
                 line,
@@ -924,7 +924,7 @@ pub fn anova_two_level(
     let y_index = find(response)?;
     let mut dummy_indices = Vec::with_capacity(dummies.len());
     for dummy in dummies {
-        let j = find(dummy)?;
+        let j = find(dummy.as_str())?;
         if j == y_index || dummy_indices.contains(&j) {
             return Err(DoeError::Duplicate {
                 name: dummy.clone(),
@@ -970,7 +970,10 @@ pub fn anova_two_level(
         (2.0 * contrast / n, contrast * contrast / n)
     };
     let k = factors.len();
-    let model_ss: f64 = factors.iter().map(|c| effect_and_ss(&c.x).1).sum();
+    let model_ss: f64 = factors
+        .iter()
+        .map(|c| effect_and_ss(c.x.as_slice()).1)
+        .sum();
     let residual_ss = (total_ss - model_ss).max(0.0);
     let residual_df = runs.checked_sub(1 + k).filter(|&df| df > 0);
 
@@ -979,7 +982,10 @@ pub fn anova_two_level(
 
     let pure_error = pure_error_of(&factors, &y);
     let (error_source, error_ss, error_df) = if !dummy_columns.is_empty() {
-        let ss: f64 = dummy_columns.iter().map(|c| effect_and_ss(&c.x).1).sum();
+        let ss: f64 = dummy_columns
+            .iter()
+            .map(|c| effect_and_ss(c.x.as_slice()).1)
+            .sum();
         if let Some(pe) = pure_error {
             warnings.push(format!(
                 "replicated runs give a pure-error estimate too (SS = {}, {} df); the dummy \
@@ -1005,7 +1011,7 @@ pub fn anova_two_level(
     let effects = factors
         .iter()
         .map(|c| {
-            let (effect, ss) = effect_and_ss(&c.x);
+            let (effect, ss) = effect_and_ss(c.x.as_slice());
             let f_value = ss / mse;
             FactorEffect {
                 name: c.name.clone(),
@@ -1132,7 +1138,7 @@ fn orthogonality_warning(
         let shown = pairs.len().min(3);
         let more = if pairs.len() > shown { ", ..." } else { "" };
         warnings.push(format!(
-            "{} pairs of columns are not orthogonal (coded dot products: {}{more}): their \
+            "columns are not orthogonal in {} pair(s) (coded dot products: {}{more}): their \
              effects are correlated and the sums of squares overlap",
             pairs.len(),
             pairs[..shown].join(", ")
@@ -1771,7 +1777,7 @@ pub fn fit_quadratic_named(
         return Err(DoeError::TooFewRuns { runs, terms });
     }
 
-    let rows: Vec<Vec<f64>> = x.iter().map(|point| quadratic_row(point)).collect();
+    let rows: Vec<Vec<f64>> = x.iter().map(Vec::as_slice).map(quadratic_row).collect();
     let (xtx, xty) = normal_equations(&rows, y);
     let beta = solve(&xtx, &xty).ok_or(DoeError::Singular { terms })?;
 
@@ -1790,8 +1796,11 @@ pub fn fit_quadratic_named(
         .map(|(row, value)| (value - dot(row, &beta)).powi(2))
         .sum();
     let residual_df = runs - terms;
-    let adj_r_squared = (residual_df > 0)
-        .then(|| 1.0 - (residual_ss / residual_df as f64) / (total_ss / (n - 1.0)));
+    let adj_r_squared = if residual_df > 0 {
+        Some(1.0 - (residual_ss / residual_df as f64) / (total_ss / (n - 1.0)))
+    } else {
+        None
+    };
 
     let mut term_names = vec!["1".to_string()];
     term_names.extend(names.iter().cloned());
@@ -2865,7 +2874,7 @@ mod tests {
     #[test]
     fn quadratic_fit_recovers_an_exact_model_on_a_box_behnken_design() {
         let design = box_behnken(3, 3).unwrap();
-        let y: Vec<f64> = design.iter().map(|x| exact_quadratic(x)).collect();
+        let y: Vec<f64> = design.iter().map(|x| exact_quadratic(x.as_slice())).collect();
         let model = fit_quadratic(&design, &y).unwrap();
         let names: Vec<&str> = model.terms.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
@@ -2945,7 +2954,7 @@ mod tests {
         } else {
             box_behnken(k, 3).unwrap()
         };
-        let y: Vec<f64> = design.iter().map(|x| f(x)).collect();
+        let y: Vec<f64> = design.iter().map(|x| f(x.as_slice())).collect();
         fit_quadratic(&design, &y).unwrap()
     }
 
@@ -3001,11 +3010,11 @@ mod tests {
     #[test]
     fn solver_handles_pivoting_and_singularity() {
         // Needs a row swap: the first pivot is zero.
-        let a = vec![vec![0.0, 2.0], vec![3.0, 1.0]];
+        let a = [vec![0.0, 2.0], vec![3.0, 1.0]];
         let x = solve(&a, &[4.0, 5.0]).unwrap();
         assert_close(x[0], 1.0, 1e-12, "x0");
         assert_close(x[1], 2.0, 1e-12, "x1");
-        let singular = vec![vec![1.0, 2.0], vec![2.0, 4.0]];
+        let singular = [vec![1.0, 2.0], vec![2.0, 4.0]];
         assert_eq!(solve(&singular, &[1.0, 2.0]), None);
     }
 }

@@ -751,7 +751,9 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
                 .join("; ")
         )));
     }
-    let mut cases: Vec<(Option<(String, String)>, Vec<String>)> = Vec::new();
+    // (swept key and value, the --set list of the case)
+    type Case = (Option<(String, String)>, Vec<String>);
+    let mut cases: Vec<Case> = Vec::new();
     match lists.first() {
         None => cases.push((None, a.set.clone())),
         Some(&i) => {
