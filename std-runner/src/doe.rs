@@ -25,7 +25,8 @@
 //!   sums of squares, pooled, estimate the error (one degree of freedom each). This is the
 //!   convention of the screening study this module reproduces; without dummies the error is the
 //!   pure error of replicated runs or, failing that, the residual of the main-effects model.
-//! * p-values are upper-tail probabilities of the F distribution, `p = 1 − F_cdf(F; 1, df_error)`.
+//! * p-values are upper-tail probabilities of the F distribution,
+//!   `p = 1 − F_cdf(F; 1, df_error)`.
 //!
 //! # References
 //!
@@ -272,7 +273,9 @@ impl fmt::Display for DoeError {
                 "there are no factors: every column is the response, a dummy or a bookkeeping \
                  column (run, seed, replicate)"
             ),
-            Self::InvalidName { name, reason } => write!(f, "the name '{name}' cannot be used: {reason}"),
+            Self::InvalidName { name, reason } => {
+                write!(f, "the name '{name}' cannot be used: {reason}")
+            }
             Self::Duplicate { name, context } => {
                 write!(f, "'{name}' appears more than once in {context}")
             }
@@ -303,14 +306,20 @@ impl fmt::Display for DoeError {
                 "line {line} has {found} cells but the header has {expected} columns"
             ),
             Self::MissingCell { line, column, name } => {
-                write!(f, "line {line}, column {column} ({name}): the cell is empty")
+                write!(
+                    f,
+                    "line {line}, column {column} ({name}): the cell is empty"
+                )
             }
             Self::NotANumber {
                 line,
                 column,
                 name,
                 text,
-            } => write!(f, "line {line}, column {column} ({name}): '{text}' is not a number"),
+            } => write!(
+                f,
+                "line {line}, column {column} ({name}): '{text}' is not a number"
+            ),
             Self::NonFiniteCell {
                 line,
                 column,
@@ -406,7 +415,9 @@ impl std::error::Error for DoeError {}
 
 /// First rows of the Plackett & Burman (1946) cyclic designs (+1 = high, −1 = low).
 const PB12: [i8; 11] = [1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1];
-const PB20: [i8; 19] = [1, 1, -1, -1, 1, 1, 1, 1, -1, 1, -1, 1, -1, -1, -1, -1, 1, 1, -1];
+const PB20: [i8; 19] = [
+    1, 1, -1, -1, 1, 1, 1, 1, -1, 1, -1, 1, -1, -1, -1, -1, 1, 1, -1,
+];
 const PB24: [i8; 23] = [
     1, 1, 1, 1, 1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, -1, 1, -1, 1, -1, -1, -1, -1,
 ];
@@ -580,7 +591,7 @@ fn check_names(names: &[String]) -> Result<(), DoeError> {
     for (i, name) in names.iter().enumerate() {
         let reason = if name.is_empty() {
             Some("it is empty")
-        } else if name.trim() != name {
+        } else if name.trim() != name.as_str() {
             Some("it starts or ends with white space")
         } else if name.contains([',', '\t', '"', '\n', '\r']) {
             Some("it contains a comma, tab, quote or line break")
@@ -669,7 +680,10 @@ pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
     } else {
         ','
     };
-    let names: Vec<String> = header.split(delimiter).map(|c| unquote(c).to_string()).collect();
+    let names: Vec<String> = header
+        .split(delimiter)
+        .map(|c| unquote(c).to_string())
+        .collect();
     for (j, name) in names.iter().enumerate() {
         if name.is_empty() {
             return Err(DoeError::EmptyHeaderCell {
@@ -1423,11 +1437,7 @@ pub fn bracket(path_values: &[f64], responses: &[f64], target: f64) -> Result<Br
             valid: "at least 2 points are needed".to_string(),
         });
     }
-    if let Some(bad) = path_values
-        .iter()
-        .chain(responses)
-        .find(|v| !v.is_finite())
-    {
+    if let Some(bad) = path_values.iter().chain(responses).find(|v| !v.is_finite()) {
         return Err(DoeError::OutOfRange {
             what: "path value or response",
             value: bad.to_string(),
@@ -1942,7 +1952,10 @@ pub fn optimise(
             })
             .sum()
     };
-    let steps: Vec<f64> = bounds.iter().map(|(low, high)| (high - low) / 10.0).collect();
+    let steps: Vec<f64> = bounds
+        .iter()
+        .map(|(low, high)| (high - low) / 10.0)
+        .collect();
     let start = if k <= 4 {
         grid_search(&objective, bounds)
     } else {
@@ -1975,7 +1988,10 @@ fn grid_search(objective: &dyn Fn(&[f64]) -> f64, bounds: &[(f64, f64)]) -> Vec<
 /// From the centre, scans each factor in turn over 11 levels keeping the others fixed, until a
 /// sweep over all factors improves nothing (at most 20 sweeps).
 fn axis_scans(objective: &dyn Fn(&[f64]) -> f64, bounds: &[(f64, f64)]) -> Vec<f64> {
-    let mut point: Vec<f64> = bounds.iter().map(|(low, high)| 0.5 * (low + high)).collect();
+    let mut point: Vec<f64> = bounds
+        .iter()
+        .map(|(low, high)| 0.5 * (low + high))
+        .collect();
     let mut value = objective(&point);
     for _ in 0..20 {
         let mut improved = false;
@@ -2132,7 +2148,11 @@ fn solve(a: &[Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
     }
     let mut x = vec![0.0; n];
     for r in (0..n).rev() {
-        let known: f64 = m[r][r + 1..n].iter().zip(&x[r + 1..]).map(|(p, q)| p * q).sum();
+        let known: f64 = m[r][r + 1..n]
+            .iter()
+            .zip(&x[r + 1..])
+            .map(|(p, q)| p * q)
+            .sum();
         x[r] = (m[r][n] - known) / m[r][r];
     }
     Some(x)
@@ -2199,7 +2219,10 @@ mod tests {
                         .iter()
                         .map(|row| i32::from(row[a]) * i32::from(row[b]))
                         .sum();
-                    assert_eq!(dot, 0, "{runs} runs: columns {a} and {b} are not orthogonal");
+                    assert_eq!(
+                        dot, 0,
+                        "{runs} runs: columns {a} and {b} are not orthogonal"
+                    );
                 }
             }
             assert!(design[runs - 1].iter().all(|&v| v == -1));
@@ -2331,7 +2354,9 @@ mod tests {
         let table = read_results_csv(TABLE8).unwrap();
         assert_eq!(
             table.columns,
-            ["A", "B", "C", "D", "E", "F", "G", "H", "I1", "I2", "I3", "Y"]
+            [
+                "A", "B", "C", "D", "E", "F", "G", "H", "I1", "I2", "I3", "Y"
+            ]
         );
         assert_eq!(table.rows.len(), 12);
         assert_eq!(table.rows[9][11], 194.423);
@@ -2363,7 +2388,11 @@ mod tests {
         let inf = "A,Y\n1,2\n-1,inf\n";
         assert!(matches!(
             read_results_csv(inf),
-            Err(DoeError::NonFiniteCell { line: 3, column: 2, .. })
+            Err(DoeError::NonFiniteCell {
+                line: 3,
+                column: 2,
+                ..
+            })
         ));
         let overflow = "A,Y\n1,1e400\n";
         assert!(matches!(
@@ -2419,8 +2448,11 @@ mod tests {
             let factor = anova.factor(name).unwrap();
             if name == "D" {
                 // The paper prints SS(D) = 3134.91; Table 8 gives 3134.9205, 0.0105 more, just
-                // outside 0.01 (Table 8's responses are rounded to 6 significant digits, which
-                // moves SS(D) by up to ~0.08). F and p of D agree with the paper.
+                // outside 0.01. Table 8's responses are rounded to 6 significant digits, which
+                // alone can move SS(D) by up to about 0.06, so the paper presumably used the
+                // unrounded responses. F and p of D agree with the paper. (C, F and H also
+                // differ from the paper in the second decimal — 7051.13, 511.56 and 1768.03
+                // against 7051.12, 511.55 and 1768.04 — but stay within 0.01.)
                 assert_close(factor.sum_of_squares, 3134.9205258075, 1e-6, "SS of D");
                 assert_close(factor.sum_of_squares, ss, 0.011, "SS of D vs paper");
             } else {
@@ -2431,7 +2463,12 @@ mod tests {
             assert_close(factor.f_value, f, half_unit, &format!("F of {name}"));
             assert_close(factor.p_value, p, 1e-4, &format!("p of {name}"));
             // p within the rounding of the 4 printed decimals, too.
-            assert_close(factor.p_value, p, 0.5e-4, &format!("p of {name} (rounding)"));
+            assert_close(
+                factor.p_value,
+                p,
+                0.5e-4,
+                &format!("p of {name} (rounding)"),
+            );
         }
     }
 
@@ -2440,19 +2477,72 @@ mod tests {
         // Expected values from /tmp/doe_ref.py (independent Python implementation).
         let anova = table9();
         let expected = [
-            ("A", 25.621716666666675, 1969.4170948408348, 3.0070828911340097, 0.18131501900357908),
-            ("B", 4.664083333333335, 65.26102002083339, 0.09964638637325446, 0.7729402134259352),
-            ("C", 48.48068333333333, 7051.129969400833, 10.766298489889538, 0.046383798820329586),
-            ("D", 32.32605, 3134.9205258075, 4.786678201847557, 0.11648893347552357),
-            ("E", 0.4947166666666642, 0.7342337408333259, 0.0011210940160604507, 0.9753927923120699),
-            ("F", -13.058316666666663, 511.558902500833, 0.7810940747632076, 0.4418932339346674),
-            ("G", -21.63041666666668, 1403.624775520835, 2.1431803649402354, 0.23941498562097618),
-            ("H", -24.276416666666666, 1768.0332185208335, 2.6995919027504316, 0.19891747771552284),
+            (
+                "A",
+                25.621716666666675,
+                1969.4170948408348,
+                3.0070828911340097,
+                0.18131501900357908,
+            ),
+            (
+                "B",
+                4.664083333333335,
+                65.26102002083339,
+                0.09964638637325446,
+                0.7729402134259352,
+            ),
+            (
+                "C",
+                48.48068333333333,
+                7051.129969400833,
+                10.766298489889538,
+                0.046383798820329586,
+            ),
+            (
+                "D",
+                32.32605,
+                3134.9205258075,
+                4.786678201847557,
+                0.11648893347552357,
+            ),
+            (
+                "E",
+                0.4947166666666642,
+                0.7342337408333259,
+                0.0011210940160604507,
+                0.9753927923120699,
+            ),
+            (
+                "F",
+                -13.058316666666663,
+                511.558902500833,
+                0.7810940747632076,
+                0.4418932339346674,
+            ),
+            (
+                "G",
+                -21.63041666666668,
+                1403.624775520835,
+                2.1431803649402354,
+                0.23941498562097618,
+            ),
+            (
+                "H",
+                -24.276416666666666,
+                1768.0332185208335,
+                2.6995919027504316,
+                0.19891747771552284,
+            ),
         ];
         for (name, effect, ss, f, p) in expected {
             let factor = anova.factor(name).unwrap();
             assert_close(factor.effect, effect, 1e-9, &format!("effect of {name}"));
-            assert_close(factor.coefficient, effect / 2.0, 1e-9, &format!("coef of {name}"));
+            assert_close(
+                factor.coefficient,
+                effect / 2.0,
+                1e-9,
+                &format!("coef of {name}"),
+            );
             assert_close(factor.sum_of_squares, ss, 1e-7, &format!("SS of {name}"));
             assert_close(factor.f_value, f, 1e-9, &format!("F of {name}"));
             assert_close(factor.p_value, p, 1e-9, &format!("p of {name}"));
@@ -2461,9 +2551,19 @@ mod tests {
         assert_close(anova.mean_square_error(), 654.9261081719441, 1e-8, "MSE");
         assert_close(anova.total_sum_of_squares, 17869.45806486917, 1e-7, "SST");
         assert_close(anova.r_squared, 0.8900482422363704, 1e-12, "R2");
-        assert_close(anova.adj_r_squared.unwrap(), 0.5968435548666913, 1e-12, "adj R2");
+        assert_close(
+            anova.adj_r_squared.unwrap(),
+            0.5968435548666913,
+            1e-12,
+            "adj R2",
+        );
         // h_ii = (1 + 8)/12 = 0.75 for every run, so PRESS = 16 · SS_resid.
-        assert_close(anova.pred_r_squared.unwrap(), -0.7592281242180761, 1e-10, "pred R2");
+        assert_close(
+            anova.pred_r_squared.unwrap(),
+            -0.7592281242180761,
+            1e-10,
+            "pred R2",
+        );
         assert!(anova.pure_error.is_none());
         // 3 error df: F crit(0.95; 1, 3) = 10.128, so |effect| must exceed
         // sqrt(4 · 10.128 · 654.93 / 12) = 47.02.
@@ -2473,16 +2573,34 @@ mod tests {
             "{}",
             anova.warnings[0]
         );
-        assert!(anova.warnings[0].contains("|effect| > 47.02"), "{}", anova.warnings[0]);
-        assert!(anova.warnings[0].contains("F crit 10.13"), "{}", anova.warnings[0]);
+        assert!(
+            anova.warnings[0].contains("|effect| > 47.02"),
+            "{}",
+            anova.warnings[0]
+        );
+        assert!(
+            anova.warnings[0].contains("F crit 10.13"),
+            "{}",
+            anova.warnings[0]
+        );
     }
 
     #[test]
     fn f_critical_matches_tables() {
         let dist = f_distribution(1.0, 3.0).unwrap();
-        assert_close(f_critical(&dist, 0.95), 10.127964486013905, 1e-7, "F(0.95; 1, 3)");
+        assert_close(
+            f_critical(&dist, 0.95),
+            10.127964486013905,
+            1e-7,
+            "F(0.95; 1, 3)",
+        );
         let dist = f_distribution(1.0, 4.0).unwrap();
-        assert_close(f_critical(&dist, 0.95), 7.708647422176778, 1e-7, "F(0.95; 1, 4)");
+        assert_close(
+            f_critical(&dist, 0.95),
+            7.708647422176778,
+            1e-7,
+            "F(0.95; 1, 4)",
+        );
     }
 
     #[test]
@@ -2490,9 +2608,17 @@ mod tests {
         let anova = table9();
         let ranked: Vec<&str> = anova.ranked().iter().map(|f| f.name.as_str()).collect();
         assert_eq!(ranked, ["C", "D", "A", "H", "G", "F", "B", "E"]);
-        let at_5: Vec<&str> = anova.significant(0.05).iter().map(|f| f.name.as_str()).collect();
+        let at_5: Vec<&str> = anova
+            .significant(0.05)
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect();
         assert_eq!(at_5, ["C"]);
-        let at_20: Vec<&str> = anova.significant(0.2).iter().map(|f| f.name.as_str()).collect();
+        let at_20: Vec<&str> = anova
+            .significant(0.2)
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect();
         assert_eq!(at_20, ["C", "D", "A", "H"]);
     }
 
@@ -2525,7 +2651,14 @@ mod tests {
         keys.sort_unstable();
         assert_eq!(
             keys,
-            ["coefficient", "effect", "f_value", "name", "p_value", "sum_of_squares"]
+            [
+                "coefficient",
+                "effect",
+                "f_value",
+                "name",
+                "p_value",
+                "sum_of_squares"
+            ]
         );
         assert_eq!(factor["name"], "A");
     }
@@ -2550,7 +2683,12 @@ mod tests {
         assert_eq!(anova.error_source, ErrorSource::Residual);
         assert_eq!(anova.error_df, 3);
         assert_close(anova.error_sum_of_squares, 1964.778324515832, 1e-7, "SSE");
-        assert_close(anova.factor("C").unwrap().p_value, 0.046383798820329586, 1e-9, "p C");
+        assert_close(
+            anova.factor("C").unwrap().p_value,
+            0.046383798820329586,
+            1e-9,
+            "p C",
+        );
 
         // With the dummies treated as factors there is nothing left for the error.
         let error = anova_two_level(&table, "Y", &[]).unwrap_err();
@@ -2593,10 +2731,24 @@ mod tests {
         assert_close(b.p_value, 0.0043280470666776346, 1e-10, "p B");
         assert_close(anova.total_sum_of_squares, 257.875, 1e-10, "SST");
         assert_close(anova.r_squared, 0.9510421715947649, 1e-12, "R2");
-        assert_close(anova.adj_r_squared.unwrap(), 0.9314590402326709, 1e-12, "adj R2");
-        assert_close(anova.pred_r_squared.unwrap(), 0.8746679592825981, 1e-12, "pred R2");
+        assert_close(
+            anova.adj_r_squared.unwrap(),
+            0.9314590402326709,
+            1e-12,
+            "adj R2",
+        );
+        assert_close(
+            anova.pred_r_squared.unwrap(),
+            0.8746679592825981,
+            1e-12,
+            "pred R2",
+        );
         // 4 error df: F crit(0.95; 1, 4) = 7.709 → |effect| > 2.503.
-        assert!(anova.warnings[0].contains("only 4 degrees"), "{:?}", anova.warnings);
+        assert!(
+            anova.warnings[0].contains("only 4 degrees"),
+            "{:?}",
+            anova.warnings
+        );
         assert!(anova.warnings[0].contains("2.503"), "{:?}", anova.warnings);
     }
 
@@ -2605,7 +2757,11 @@ mod tests {
         // Add a balanced dummy column to the replicated factorial.
         let mut table = read_results_csv(REPLICATED).unwrap();
         table.columns.insert(3, "I1".to_string());
-        for (row, dummy) in table.rows.iter_mut().zip([1.0, -1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0]) {
+        for (row, dummy) in table
+            .rows
+            .iter_mut()
+            .zip([1.0, -1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0])
+        {
             row.insert(3, dummy);
         }
         let anova = anova_two_level(&table, "Y", &["I1".to_string()]).unwrap();
@@ -2613,12 +2769,18 @@ mod tests {
         assert_eq!(anova.error_df, 1);
         assert_eq!(anova.pure_error.map(|pe| pe.df), Some(4));
         assert!(
-            anova.warnings.iter().any(|w| w.contains("pure-error estimate")),
+            anova
+                .warnings
+                .iter()
+                .any(|w| w.contains("pure-error estimate")),
             "{:?}",
             anova.warnings
         );
         assert!(
-            anova.warnings.iter().any(|w| w.contains("only 1 degree of freedom")),
+            anova
+                .warnings
+                .iter()
+                .any(|w| w.contains("only 1 degree of freedom")),
             "{:?}",
             anova.warnings
         );
@@ -2635,7 +2797,11 @@ mod tests {
                 distinct: 3
             }
         );
-        assert!(error.to_string().starts_with("column 'A' has 3 distinct values"));
+        assert!(
+            error
+                .to_string()
+                .starts_with("column 'A' has 3 distinct values")
+        );
 
         let table = read_results_csv("A,Y\n-1,3\n1,4\n1,5\n1,7\n").unwrap();
         assert_eq!(
@@ -2650,7 +2816,11 @@ mod tests {
         let table = read_results_csv(TABLE8).unwrap();
         let error = anova_two_level(&table, "shear", &[]).unwrap_err();
         assert!(matches!(error, DoeError::UnknownColumn { .. }));
-        assert!(error.to_string().starts_with("there is no column 'shear'; the columns are: A, B"));
+        assert!(
+            error
+                .to_string()
+                .starts_with("there is no column 'shear'; the columns are: A, B")
+        );
         assert!(matches!(
             anova_two_level(&table, "Y", &["I1".to_string(), "I1".to_string()]),
             Err(DoeError::Duplicate { .. })
@@ -2770,12 +2940,27 @@ mod tests {
             assert_close(100.0 * error, percent, 1e-9, "relative error, %");
         }
         // Printed in the paper as 57.09, 47.10, 18.98 (18.9715 rounds to 18.97), 8.09, 3.93 %.
-        assert_close(100.0 * result.relative_errors[2], 18.98, 0.01, "paper's 18.98 %");
+        assert_close(
+            100.0 * result.relative_errors[2],
+            18.98,
+            0.01,
+            "paper's 18.98 %",
+        );
         assert_eq!(result.best, 4);
         assert_eq!(result.interval, Some((3, 4)));
         // μs* = 0.45 + 0.1 · (118.23 − 108.67) / (122.88 − 108.67) = 0.51728.
-        assert_close(result.value.unwrap(), 0.5172765657987334, 1e-12, "interpolated μs");
-        assert_close(result.fraction.unwrap(), 0.9181914144968333, 1e-12, "fraction");
+        assert_close(
+            result.value.unwrap(),
+            0.5172765657987334,
+            1e-12,
+            "interpolated μs",
+        );
+        assert_close(
+            result.fraction.unwrap(),
+            0.9181914144968333,
+            1e-12,
+            "fraction",
+        );
         // Bracketed, but the best simulated point is the last one: the optimum sits at the
         // edge of the screened range.
         assert!(result.at_bound);
@@ -2823,7 +3008,12 @@ mod tests {
         assert_close(decode(-1.0, 0.15, 0.55), 0.15, 1e-15, "low");
         assert_close(decode(1.0, 0.15, 0.55), 0.55, 1e-15, "high");
         assert_close(decode(0.0, 0.15, 0.55), 0.35, 1e-15, "centre");
-        assert_close(encode(decode(0.3, 30.0, 300.0), 30.0, 300.0), 0.3, 1e-12, "round trip");
+        assert_close(
+            encode(decode(0.3, 30.0, 300.0), 30.0, 300.0),
+            0.3,
+            1e-12,
+            "round trip",
+        );
     }
 
     #[test]
@@ -2838,22 +3028,41 @@ mod tests {
             assert_eq!(row.iter().filter(|v| v.abs() == 1.0).count(), 2);
         }
         assert!(design[12].iter().all(|&v| v == 0.0));
-        assert!(matches!(box_behnken(2, 3), Err(DoeError::OutOfRange { .. })));
-        assert!(matches!(box_behnken(8, 3), Err(DoeError::OutOfRange { .. })));
+        assert!(matches!(
+            box_behnken(2, 3),
+            Err(DoeError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            box_behnken(8, 3),
+            Err(DoeError::OutOfRange { .. })
+        ));
     }
 
     #[test]
     fn central_composite_sizes_and_alpha() {
         let design = central_composite(2, 5, CcdAlpha::Rotatable).unwrap();
         assert_eq!(design.len(), 4 + 4 + 5);
-        assert_close(CcdAlpha::Rotatable.value(2), std::f64::consts::SQRT_2, 1e-12, "alpha");
+        assert_close(
+            CcdAlpha::Rotatable.value(2),
+            std::f64::consts::SQRT_2,
+            1e-12,
+            "alpha",
+        );
         assert_eq!(design[0], [-1.0, -1.0]);
         assert_eq!(design[1], [1.0, -1.0]);
         assert_close(design[4][0], -std::f64::consts::SQRT_2, 1e-12, "axial");
         assert_close(design[7][1], std::f64::consts::SQRT_2, 1e-12, "axial");
         assert_eq!(design[12], [0.0, 0.0]);
-        assert_eq!(central_composite(3, 6, CcdAlpha::Rotatable).unwrap().len(), 20);
-        assert_close(CcdAlpha::Rotatable.value(3), 1.681792830507429, 1e-12, "alpha k=3");
+        assert_eq!(
+            central_composite(3, 6, CcdAlpha::Rotatable).unwrap().len(),
+            20
+        );
+        assert_close(
+            CcdAlpha::Rotatable.value(3),
+            1.681792830507429,
+            1e-12,
+            "alpha k=3",
+        );
         assert_close(CcdAlpha::Rotatable.value(4), 2.0, 1e-12, "alpha k=4");
         let face = central_composite(3, 1, CcdAlpha::FaceCentred).unwrap();
         assert_eq!(face.len(), 15);
@@ -2864,7 +3073,8 @@ mod tests {
         ));
     }
 
-    /// y = 3 + 1.5 x1 − 2 x2 + 0.5 x3 − x1² + 0.25 x2² + 2 x3² + 0.75 x1x2 − 0.5 x1x3 + 1.25 x2x3.
+    /// y = 3 + 1.5 x1 − 2 x2 + 0.5 x3 − x1² + 0.25 x2² + 2 x3² + 0.75 x1x2 − 0.5 x1x3 +
+    /// 1.25 x2x3.
     const EXACT: [f64; 10] = [3.0, 1.5, -2.0, 0.5, -1.0, 0.25, 2.0, 0.75, -0.5, 1.25];
 
     fn exact_quadratic(x: &[f64]) -> f64 {
@@ -2874,12 +3084,17 @@ mod tests {
     #[test]
     fn quadratic_fit_recovers_an_exact_model_on_a_box_behnken_design() {
         let design = box_behnken(3, 3).unwrap();
-        let y: Vec<f64> = design.iter().map(|x| exact_quadratic(x.as_slice())).collect();
+        let y: Vec<f64> = design
+            .iter()
+            .map(|x| exact_quadratic(x.as_slice()))
+            .collect();
         let model = fit_quadratic(&design, &y).unwrap();
         let names: Vec<&str> = model.terms.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
             names,
-            ["1", "x1", "x2", "x3", "x1^2", "x2^2", "x3^2", "x1*x2", "x1*x3", "x2*x3"]
+            [
+                "1", "x1", "x2", "x3", "x1^2", "x2^2", "x3^2", "x1*x2", "x1*x3", "x2*x3"
+            ]
         );
         for (term, expected) in model.terms.iter().zip(EXACT) {
             assert_close(term.coefficient, expected, 1e-9, &term.name);
@@ -2891,7 +3106,12 @@ mod tests {
         assert_eq!(lof.lack_of_fit_df, 3);
         // Identical centre responses: no pure error, so no F test.
         assert_eq!(lof.f_value, None);
-        assert_close(model.predict(&[0.3, -0.7, 0.2]), exact_quadratic(&[0.3, -0.7, 0.2]), 1e-9, "predict");
+        assert_close(
+            model.predict(&[0.3, -0.7, 0.2]),
+            exact_quadratic(&[0.3, -0.7, 0.2]),
+            1e-9,
+            "predict",
+        );
         assert_eq!(model.coefficient("x2*x3"), Some(model.terms[9].coefficient));
     }
 
@@ -2899,7 +3119,8 @@ mod tests {
     fn quadratic_fit_on_montgomery_ccd_example() {
         // Montgomery, Design and Analysis of Experiments, the chemical-process yield example
         // of the central composite design (k = 2, 5 centre points), in this module's run order.
-        // Fitted model printed there: ŷ = 79.94 + 0.99x1 + 0.52x2 − 1.38x1² − 1.00x2² + 0.25x1x2.
+        // Fitted model printed there:
+        // ŷ = 79.94 + 0.99x1 + 0.52x2 − 1.38x1² − 1.00x2² + 0.25x1x2.
         let design = central_composite(2, 5, CcdAlpha::Rotatable).unwrap();
         let y = [
             76.5, 78.0, 77.0, 79.5, 75.6, 78.4, 77.0, 78.5, 79.9, 80.3, 80.0, 79.7, 79.8,
@@ -2918,13 +3139,33 @@ mod tests {
             assert_close(model.coefficient(name).unwrap(), value, 1e-9, name);
         }
         assert_close(model.r_squared, 0.9827683078293585, 1e-10, "R2");
-        assert_close(model.adj_r_squared.unwrap(), 0.9704599562789004, 1e-10, "adj R2");
-        assert_close(model.residual_sum_of_squares, 0.4952918535755306, 1e-10, "SS resid");
+        assert_close(
+            model.adj_r_squared.unwrap(),
+            0.9704599562789004,
+            1e-10,
+            "adj R2",
+        );
+        assert_close(
+            model.residual_sum_of_squares,
+            0.4952918535755306,
+            1e-10,
+            "SS resid",
+        );
         let lof = model.lack_of_fit.as_ref().unwrap();
         assert_close(lof.pure_error_sum_of_squares, 0.212, 1e-10, "SS pure error");
         assert_eq!((lof.pure_error_df, lof.lack_of_fit_df), (4, 3));
-        assert_close(lof.f_value.unwrap(), 1.7817097709153324, 1e-8, "F lack of fit");
-        assert_close(lof.p_value.unwrap(), 0.28969546257810774, 1e-8, "p lack of fit");
+        assert_close(
+            lof.f_value.unwrap(),
+            1.7817097709153324,
+            1e-8,
+            "F lack of fit",
+        );
+        assert_close(
+            lof.p_value.unwrap(),
+            0.28969546257810774,
+            1e-8,
+            "p lack of fit",
+        );
     }
 
     #[test]
@@ -2963,7 +3204,11 @@ mod tests {
         // Two planes that hit their targets together only at (0.2, −0.5).
         let first = fitted(2, |x| 10.0 + 2.0 * x[0] + x[1]);
         let second = fitted(2, |x| 10.0 - x[0] + 3.0 * x[1]);
-        let best = optimise(&[(&first, 9.9, 1.0), (&second, 8.3, 1.0)], &[(-1.0, 1.0); 2]).unwrap();
+        let best = optimise(
+            &[(&first, 9.9, 1.0), (&second, 8.3, 1.0)],
+            &[(-1.0, 1.0); 2],
+        )
+        .unwrap();
         assert_close(best[0], 0.2, 1e-4, "x1");
         assert_close(best[1], -0.5, 1e-4, "x2");
     }
@@ -2981,7 +3226,11 @@ mod tests {
     fn optimise_five_factors_by_axis_scans() {
         let centre = [0.2, -0.3, 0.1, 0.4, -0.1];
         let bowl = fitted(5, |x| {
-            1.0 + x.iter().zip(centre).map(|(v, c)| (v - c).powi(2)).sum::<f64>()
+            1.0 + x
+                .iter()
+                .zip(centre)
+                .map(|(v, c)| (v - c).powi(2))
+                .sum::<f64>()
         });
         let best = optimise(&[(&bowl, 1.0, 1.0)], &[(-1.0, 1.0); 5]).unwrap();
         for (value, expected) in best.iter().zip(centre) {
@@ -3004,7 +3253,10 @@ mod tests {
             optimise(&[(&plane, 10.0, 1.0)], &[(1.0, -1.0); 2]),
             Err(DoeError::OutOfRange { .. })
         ));
-        assert!(matches!(optimise(&[], &[(-1.0, 1.0); 2]), Err(DoeError::OutOfRange { .. })));
+        assert!(matches!(
+            optimise(&[], &[(-1.0, 1.0); 2]),
+            Err(DoeError::OutOfRange { .. })
+        ));
     }
 
     #[test]

@@ -397,6 +397,42 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             vec!["run", "free-fall", "--stop-after", "10"],
             "need --out DIR",
         ),
+        (
+            vec!["run", "direct-shear", "--set", "normal_stress_kpa=-5"],
+            "normal_stress_kpa = -5 is outside",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "shear_speed_m_s=0"],
+            "shear_speed_m_s = 0 is outside",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "sample_mass_g=1"],
+            "sample_mass_g = 1 is outside",
+        ),
+        (
+            vec![
+                "run",
+                "direct-shear",
+                "--set",
+                "seed_seed.static_friction=-0.2",
+            ],
+            "seed_seed.static_friction",
+        ),
+        (
+            vec![
+                "run",
+                "direct-shear",
+                "--set",
+                "normal_stress_kpa=50,100",
+                "--set",
+                "seed_seed.static_friction=0.2,0.4",
+            ],
+            "only one parameter can take a list",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "normal_stress_kpa=50,-100"],
+            "normal_stress_kpa = -100",
+        ),
     ] {
         let out = chufa().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");

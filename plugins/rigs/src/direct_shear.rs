@@ -260,7 +260,7 @@ impl DirectShear {
             return bad(
                 "sample_mass_g",
                 sample_mass_kg * 1e3,
-                "at least 10 seeds, at most 3 box volumes of solid seed",
+                "[10 seeds, 3 box volumes of solid seed] g",
             );
         }
         if let Timing::Fixed {

@@ -1,0 +1,221 @@
+//! The bulk rigs at CI size, checked on physical outcomes: shear strength rises with normal
+//! stress and with seed–seed friction, the servo holds the stress, no seed leaves the box.
+
+use chufa::execute;
+use chufa::parallel::Threads;
+use chufa_contact::PaperModel;
+use chufa_contact::materials::{PMMA, SEED};
+use chufa_core::glam::DVec3;
+use chufa_core::{Clump, Interaction, WallShape, timestep::rayleigh_time_step};
+use chufa_rigs::{DirectShear, Pour, Timing};
+use chufa_seeds::{ParameterSet, Variety, material_table};
+
+/// The sphere of the mean seed's volume: nine times cheaper than the 9-sphere model, and the
+/// same box, servo and measurement.
+fn sphere_seed(v: &dyn Variety) -> Clump {
+    let d = v.dimensions();
+    let d_eq = (d.length.mean_mm * d.width.mean_mm * d.thickness.mean_mm).cbrt() * 1e-3;
+    Clump::sphere(0.5 * d_eq, v.density_kg_m3(), SEED)
+}
+
+struct Sheared {
+    max_shear_kpa: f64,
+    normal_kpa: f64,
+    escaped: usize,
+}
+
+/// A direct shear of Jinong 1 spheres at `sigma_kpa` with seed–seed friction `mu`, sheared 8 mm
+/// (the peak of these samples lies at 3–10 mm; CI size), fast profile.
+fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
+    let v: &'static dyn Variety = &chufa_seeds::Jinong1;
+    let mut mats = material_table(v, ParameterSet::Calibrated).unwrap();
+    let ss = mats.interaction(SEED, SEED).unwrap();
+    mats.set_pair(
+        SEED,
+        SEED,
+        Interaction::new(ss.restitution, mu, ss.rolling_friction).unwrap(),
+    )
+    .unwrap();
+    let cv = 0.23; // Jinong 1's Table 2 sds propagated to the volume
+    let pour = Pour::new(sphere_seed(v), cv, seed).unwrap();
+    let dt = 0.3 * rayleigh_time_step(pour.smallest_radius(), mats.material(SEED).unwrap());
+    let mass = DirectShear::default_sample_mass(v.density_kg_m3());
+    let mut rig = DirectShear::new(
+        v,
+        mats,
+        PMMA,
+        pour,
+        sigma_kpa * 1e3,
+        0.002,
+        8e-3,
+        mass,
+        Timing::Settled,
+        dt,
+    )
+    .unwrap();
+    rig.shear_speed_m_s = rig.speed_for_inertial_number(5e-4).max(0.002);
+    let one = Threads::new(1).unwrap();
+    let mut escaped = 0;
+    let out = execute(&mut rig, &PaperModel::default(), &one, |w, r| {
+        if r.phase() == "done" {
+            escaped = count_escaped(w);
+        }
+        true
+    })
+    .unwrap();
+    let get = |k: &str| out.outputs.iter().find(|(kk, _)| *kk == k).unwrap().1;
+    Sheared {
+        max_shear_kpa: get("max_shear_stress_kpa"),
+        normal_kpa: get("normal_stress_kpa"),
+        escaped,
+    }
+}
+
+use chufa_core::Rig;
+
+/// Spheres whose centre lies outside both rings (with 1 % of tolerance for overlaps) or below
+/// the bottom / above the plate.
+fn count_escaped(w: &chufa_core::World<'_>) -> usize {
+    let walls = w.walls();
+    let (lower, upper) = match (walls[1].shape, walls[4].shape) {
+        (WallShape::Cylinder { center: lc, .. }, WallShape::Cylinder { center: uc, .. }) => {
+            (lc, uc)
+        }
+        _ => panic!("wall order changed"),
+    };
+    let r = match walls[1].shape {
+        WallShape::Cylinder { radius, .. } => radius,
+        _ => unreachable!(),
+    };
+    let plate = match walls[5].shape {
+        WallShape::Plane { point, .. } => point.z,
+        _ => unreachable!(),
+    };
+    let radial = |p: DVec3, c: DVec3| ((p - c) * DVec3::new(1.0, 1.0, 0.0)).length();
+    w.spheres()
+        .iter()
+        .filter(|s| {
+            let inside = if s.position.z < 0.01 {
+                radial(s.position, lower) <= 1.01 * r
+            } else {
+                radial(s.position, upper) <= 1.01 * r
+            };
+            !(inside && s.position.z > 0.0 && s.position.z < plate)
+        })
+        .count()
+}
+
+#[test]
+fn shear_strength_rises_with_normal_stress_and_the_servo_holds_it() {
+    let low = shear(0.55, 50.0, 1);
+    let high = shear(0.55, 200.0, 1);
+    // The servo's mean stress while shearing: within 3 % (its filtered error rattles by about
+    // ±7 % at single steps, the mean over thousands of steps is far tighter).
+    for (s, want) in [(&low, 50.0), (&high, 200.0)] {
+        assert!(
+            (s.normal_kpa - want).abs() < 0.03 * want,
+            "held {} kPa for {want}",
+            s.normal_kpa
+        );
+        assert_eq!(s.escaped, 0, "seeds left the box");
+    }
+    // Frictional strength grows with the normal stress. Not in proportion: peaks of a
+    // seven-seed-wide sample carry a stress-independent part (seeds caught at the ring edges,
+    // the peak of fluctuations), an apparent cohesion of about 20 kPa for these spheres (Table 6
+    // measures 6.9-14.5 kPa on real seeds), which gives τ(200)/τ(50) of about 2 here. A
+    // strength that did not follow the stress (a broken servo, a shear force read from the
+    // wrong walls) stays near 1; 1.5 separates the two.
+    assert!(
+        high.max_shear_kpa > 1.5 * low.max_shear_kpa,
+        "τ(200) = {}, τ(50) = {}",
+        high.max_shear_kpa,
+        low.max_shear_kpa
+    );
+    // The strength ratio τ/σ is a friction coefficient of the sample: between the rolling-limited
+    // lower bound and the seed–seed value plus interlocking (0.1 .. 1.2).
+    for s in [&low, &high] {
+        let ratio = s.max_shear_kpa / s.normal_kpa;
+        assert!((0.1..1.2).contains(&ratio), "τ/σ = {ratio}");
+    }
+}
+
+#[test]
+fn shear_strength_rises_with_seed_seed_friction() {
+    let smooth = shear(0.15, 100.0, 2);
+    let rough = shear(0.55, 100.0, 2);
+    assert!(
+        rough.max_shear_kpa > 1.2 * smooth.max_shear_kpa,
+        "τ(μs 0.55) = {}, τ(μs 0.15) = {}",
+        rough.max_shear_kpa,
+        smooth.max_shear_kpa
+    );
+}
+
+#[test]
+fn bad_direct_shear_parameters_are_refused_with_the_field() {
+    let v: &'static dyn Variety = &chufa_seeds::Jinong1;
+    let mats = material_table(v, ParameterSet::Calibrated).unwrap();
+    let pour = || Pour::new(sphere_seed(v), 0.2, 1).unwrap();
+    let mass = DirectShear::default_sample_mass(v.density_kg_m3());
+    let try_new = |sigma: f64, speed: f64, disp: f64, mass: f64, pour: Pour| {
+        DirectShear::new(
+            v,
+            mats.clone(),
+            PMMA,
+            pour,
+            sigma,
+            speed,
+            disp,
+            mass,
+            Timing::Settled,
+            1e-6,
+        )
+        .err()
+        .map(|e| e.field)
+    };
+    assert_eq!(
+        try_new(-5e3, 0.002, 0.01, mass, pour()),
+        Some("normal_stress_kpa")
+    );
+    assert_eq!(
+        try_new(200e3, 0.0, 0.01, mass, pour()),
+        Some("shear_speed_m_s")
+    );
+    assert_eq!(
+        try_new(200e3, 0.002, 0.05, mass, pour()),
+        Some("shear_displacement_mm")
+    );
+    assert_eq!(
+        try_new(200e3, 0.002, 0.01, 1e-4, pour()),
+        Some("sample_mass_g")
+    );
+    // A seed too large for the box: a 32 mm sphere in a 61.8 mm box.
+    let big = Pour::new(Clump::sphere(0.016, 1340.0, SEED), 0.0, 1).unwrap();
+    assert_eq!(
+        try_new(200e3, 0.002, 0.01, mass, big),
+        Some("seed size (reach, mm)")
+    );
+    assert!(Pour::new(sphere_seed(v), 0.5, 1).is_err(), "cv_volume 0.5");
+}
+
+#[test]
+fn annulus_wall_is_a_flat_ring_with_rounded_edges() {
+    // Closed form: above the ring the distance is the height; over the hole it is the distance
+    // to the inner edge circle; beyond the outer edge, to the outer circle.
+    let ring = WallShape::Annulus {
+        center: DVec3::ZERO,
+        normal: DVec3::Z,
+        inner_radius: 0.03,
+        outer_radius: 0.05,
+    };
+    let above = ring.proximity(DVec3::new(0.04, 0.0, 0.002), 1.0).unwrap();
+    assert!((above.distance - 0.002).abs() < 1e-15);
+    assert!((above.normal - DVec3::Z).length() < 1e-12);
+    let below = ring.proximity(DVec3::new(0.0, 0.04, -0.003), 1.0).unwrap();
+    assert!((below.distance - 0.003).abs() < 1e-15);
+    assert!((below.normal + DVec3::Z).length() < 1e-12);
+    let hole = ring.proximity(DVec3::new(0.028, 0.0, 0.0015), 1.0).unwrap();
+    assert!((hole.distance - (0.002f64).hypot(0.0015)).abs() < 1e-15);
+    let outside = ring.proximity(DVec3::new(0.0, -0.053, 0.004), 1.0).unwrap();
+    assert!((outside.distance - 0.005).abs() < 1e-15);
+}
