@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod checkpoint;
+pub mod doe;
 pub mod execute;
 pub mod files;
 pub mod output;
