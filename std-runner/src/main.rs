@@ -525,12 +525,100 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
     },
 ];
 
+/// The piling test's own parameters.
+const PILE_OWN: &[Spec] = &[
+    Spec {
+        key: "box_mm",
+        unit: "mm",
+        default: "120",
+        kind: number(10.0, false, 2000.0, false),
+        doc: "inner side of the cubic PMMA box (Section 6.1: 120)",
+    },
+    Spec {
+        key: "fill_solid_fraction",
+        unit: "1",
+        default: "0.55",
+        kind: number(0.0, true, 2.0, false),
+        doc: "seed volume poured, as a fraction of the box volume (a little above the poured packing, so the scraper levels a full box)",
+    },
+    Spec {
+        key: "scraper_speed_m_s",
+        unit: "m/s",
+        default: "0.5",
+        kind: number(0.0, true, 20.0, false),
+        doc: "speed of the levelling scraper (the paper gives it for the bulk density test)",
+    },
+    Spec {
+        key: "baffle_speed_m_s",
+        unit: "m/s",
+        default: "1",
+        kind: number(0.0, true, 20.0, false),
+        doc: "speed at which the right baffle is pulled up (Section 6.1: 1 m/s)",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
+    },
+];
+
+/// The bulk density test's own parameters.
+const BULK_OWN: &[Spec] = &[
+    Spec {
+        key: "box_length_mm",
+        unit: "mm",
+        default: "75",
+        kind: number(10.0, false, 2000.0, false),
+        doc: "inner length and width of the PMMA box (Section 6.2: 75)",
+    },
+    Spec {
+        key: "box_height_mm",
+        unit: "mm",
+        default: "65",
+        kind: number(10.0, false, 2000.0, false),
+        doc: "inner height of the box (Section 6.2: 65)",
+    },
+    Spec {
+        key: "fill_solid_fraction",
+        unit: "1",
+        default: "0.65",
+        kind: number(0.0, true, 2.0, false),
+        doc: "seed volume poured, as a fraction of the box volume (enough for a heap above the box)",
+    },
+    Spec {
+        key: "scraper_speed_m_s",
+        unit: "m/s",
+        default: "0.5",
+        kind: number(0.0, true, 20.0, false),
+        doc: "speed of the scraper (Section 6.2: 0.5 m/s)",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
+    },
+];
+
 /// Rigs `chufa run` knows, with their parameter tables (concatenated).
 const RIGS: &[(&str, &[&[Spec]], &str)] = &[
     (
         "direct-shear",
         &[DIRECT_SHEAR_OWN, BULK_MATERIALS],
         "split cylindrical shear box (61.8 mm x 20 mm), poured, servo-loaded and sheared; peak shear stress (Section 5.1)",
+    ),
+    (
+        "pile",
+        &[PILE_OWN, BULK_MATERIALS],
+        "120 mm PMMA cube filled and levelled, right baffle pulled up; angle of repose of the remaining surface (Section 6.1)",
+    ),
+    (
+        "bulk-density",
+        &[BULK_OWN, BULK_MATERIALS],
+        "seeds poured over a 75 x 75 x 65 mm PMMA box, scraped level; bulk density (Section 6.2)",
     ),
     (
         "free-fall",
@@ -554,7 +642,7 @@ fn rig_specs(name: &str) -> Result<Vec<Spec>, BadInput> {
         .find(|(n, _, _)| *n == name)
         .map(|(_, s, _)| s.concat())
         .ok_or_else(|| {
-            BadInput(format!("unknown rig {name:?} (valid: direct-shear, free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
+            BadInput(format!("unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
         })
 }
 
@@ -565,6 +653,8 @@ enum AnyRig {
     Pendulum(chufa_rigs::Pendulum),
     Incline(chufa_rigs::Incline),
     DirectShear(Box<chufa_rigs::DirectShear>),
+    Pile(Box<chufa_rigs::Pile>),
+    BulkDensity(Box<chufa_rigs::BulkDensity>),
 }
 
 macro_rules! each_rig {
@@ -574,6 +664,8 @@ macro_rules! each_rig {
             AnyRig::Pendulum($r) => $e,
             AnyRig::Incline($r) => $e,
             AnyRig::DirectShear($r) => $e,
+            AnyRig::Pile($r) => $e,
+            AnyRig::BulkDensity($r) => $e,
         }
     };
 }
@@ -630,6 +722,8 @@ impl AnyRig {
             AnyRig::Pendulum(r) => r.dt,
             AnyRig::Incline(r) => r.dt,
             AnyRig::DirectShear(r) => r.dt,
+            AnyRig::Pile(r) => r.open_box.dt,
+            AnyRig::BulkDensity(r) => r.open_box.dt,
         }
     }
     fn set_dt(&mut self, dt: f64) {
@@ -638,16 +732,20 @@ impl AnyRig {
             AnyRig::Pendulum(r) => r.dt = dt,
             AnyRig::Incline(r) => r.dt = dt,
             AnyRig::DirectShear(r) => r.dt = dt,
+            AnyRig::Pile(r) => r.open_box.dt = dt,
+            AnyRig::BulkDensity(r) => r.open_box.dt = dt,
         }
     }
 
     /// The value a bulk rig resolved for a parameter left to it (calibrated materials, auto
     /// speeds), for the run's JSON.
     fn resolved(&self, key: &str) -> Option<Value> {
-        let AnyRig::DirectShear(r) = self else {
-            return None;
+        let (t, box_material) = match self {
+            AnyRig::DirectShear(r) => (&r.materials, r.box_material),
+            AnyRig::Pile(r) => (&r.open_box.materials, r.open_box.box_material),
+            AnyRig::BulkDensity(r) => (&r.open_box.materials, r.open_box.box_material),
+            _ => return None,
         };
-        let t = &r.materials;
         let seed = t.material(materials::SEED)?;
         let pair = |b: u8| t.interaction(materials::SEED, b);
         Some(match key {
@@ -656,14 +754,19 @@ impl AnyRig {
             "seed_seed.static_friction" => json!(pair(materials::SEED)?.static_friction),
             "seed_seed.rolling_friction" => json!(pair(materials::SEED)?.rolling_friction),
             "seed_seed.restitution" => json!(pair(materials::SEED)?.restitution),
-            "seed_box.static_friction" => json!(pair(r.box_material)?.static_friction),
-            "seed_box.rolling_friction" => json!(pair(r.box_material)?.rolling_friction),
-            "seed_box.restitution" => json!(pair(r.box_material)?.restitution),
-            "normal_stress_kpa" => json!(r.normal_stress_pa * 1e-3),
-            "shear_speed_m_s" => json!(r.shear_speed_m_s),
-            "shear_displacement_mm" => json!(r.shear_displacement_m * 1e3),
-            "sample_mass_g" => json!(r.sample_mass_kg * 1e3),
-            _ => return None,
+            "seed_box.static_friction" => json!(pair(box_material)?.static_friction),
+            "seed_box.rolling_friction" => json!(pair(box_material)?.rolling_friction),
+            "seed_box.restitution" => json!(pair(box_material)?.restitution),
+            _ => match self {
+                AnyRig::DirectShear(r) => match key {
+                    "normal_stress_kpa" => json!(r.normal_stress_pa * 1e-3),
+                    "shear_speed_m_s" => json!(r.shear_speed_m_s),
+                    "shear_displacement_mm" => json!(r.shear_displacement_m * 1e3),
+                    "sample_mass_g" => json!(r.sample_mass_kg * 1e3),
+                    _ => return None,
+                },
+                _ => return None,
+            },
         })
     }
 
@@ -710,6 +813,16 @@ impl AnyRig {
                 ),
                 None => ("max_shear_stress_kpa", f64::NAN, "no measurement"),
             },
+            AnyRig::Pile(_) => (
+                "angle_of_repose_deg",
+                f64::NAN,
+                "the paper plots its measured angles (Figure 22) without the numbers",
+            ),
+            AnyRig::BulkDensity(_) => (
+                "bulk_density_kg_m3",
+                f64::NAN,
+                "the paper plots its measured densities (Figure 24) without the numbers",
+            ),
         }
     }
 }
@@ -1036,6 +1149,36 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             smallest = ds.pour.smallest_radius();
             (AnyRig::DirectShear(Box::new(ds)), 0.3)
         }
+        "pile" | "bulk-density" => {
+            let (mats, box_mat) = bulk_materials(variety, &req.params)?;
+            let pour = chufa_rigs::Pour::new(seed, volume_cv(variety), req.seed).map_err(bad)?;
+            smallest = pour.smallest_radius();
+            let pile = req.rig == "pile";
+            let size = if pile {
+                chufa_core::glam::DVec3::splat(n("box_mm").unwrap_or(120.0) * 1e-3)
+            } else {
+                let l = n("box_length_mm").unwrap_or(75.0) * 1e-3;
+                chufa_core::glam::DVec3::new(l, l, n("box_height_mm").unwrap_or(65.0) * 1e-3)
+            };
+            let fill = n("fill_solid_fraction").unwrap_or(if pile { 0.55 } else { 0.65 });
+            let mass = fill * variety.density_kg_m3() * size.x * size.y * size.z;
+            let b = chufa_rigs::OpenBox::new(
+                mats,
+                box_mat,
+                pour,
+                size,
+                mass,
+                n("scraper_speed_m_s").unwrap_or(0.5),
+                1e-5,
+            )
+            .map_err(bad)?;
+            if pile {
+                let p = chufa_rigs::Pile::new(b, n("baffle_speed_m_s").unwrap_or(1.0)).map_err(bad)?;
+                (AnyRig::Pile(Box::new(p)), 0.3)
+            } else {
+                (AnyRig::BulkDensity(Box::new(chufa_rigs::BulkDensity::new(b))), 0.3)
+            }
+        }
         other => {
             return Err(rig_specs(other)
                 .err()
@@ -1283,7 +1426,9 @@ fn drive(
             let unit = if o.unit == "1" { "" } else { o.unit };
             println!("  {} = {:.4} {unit}", o.key, get(o.key));
         }
-        if matches!(ff, AnyRig::DirectShear(_)) {
+        if input_value.is_nan() {
+            println!("  {input_key}: {input_source}");
+        } else if matches!(ff, AnyRig::DirectShear(_)) {
             println!(
                 "  {input_key}: simulated {:.2} kPa against the paper's measured {:.2} kPa ({input_source})",
                 get(input_key),
@@ -1370,7 +1515,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             let r: Vec<&Value> = all.iter().filter(|r| r["rig"] == name).collect();
             if r.is_empty() {
                 return Err(BadInput(format!(
-                    "unknown rig {name:?} (valid: direct-shear, free-fall, pendulum, incline, settled-box)"
+                    "unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline, settled-box)"
                 )));
             }
             r

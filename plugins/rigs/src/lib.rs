@@ -10,9 +10,12 @@
 //!   (eq. 8).
 //! - [`DirectShear`]: the split cylindrical shear box of Section 5.1, poured, servo-loaded and
 //!   sheared; peak shear stress, and [`direct_shear::mohr_coulomb`] over several stresses.
+//! - [`Pile`] and [`BulkDensity`]: the verification tests of Section 6 (angle of repose in a
+//!   120 mm PMMA cube whose baffle rises; bulk density of a scraped 75 × 75 × 65 mm box).
 //! - [`pour`]: filling containers with a seed population (normal in volume).
 #![no_std]
 
+pub mod bulk;
 pub mod direct_shear;
 pub mod free_fall;
 pub mod incline;
@@ -21,6 +24,7 @@ pub mod pour;
 pub mod settled_box;
 pub mod splitmix;
 
+pub use bulk::{BulkDensity, OpenBox, Pile};
 pub use direct_shear::{DirectShear, Timing};
 pub use free_fall::{FreeFall, Overrides};
 pub use incline::Incline;

@@ -1,0 +1,703 @@
+//! The verification rigs of Section 6: the piling test ([`Pile`], 6.1) and the bulk density test
+//! ([`BulkDensity`], 6.2). Both pour seeds into an open PMMA box, level them with a scraper
+//! moving across the box top, and let them come to rest; the pile then raises its right baffle
+//! and lets the seeds run out.
+//!
+//! Seeds leaving the box fall onto a catch floor [`SINK_DEPTH_M`] below the box bottom, far
+//! enough not to touch what stays in the box (the real tests catch them on a table or tray).
+//!
+//! Phases end by the kinetic-energy criterion of [`crate::pour::at_rest`] (fast profile and
+//! paper profile alike; the paper's fixed durations, 0.5 s of stabilisation and 4 s in all,
+//! bound the same phases).
+
+use crate::pour::{Pour, Region};
+use chufa_core::glam::{DVec2, DVec3};
+use chufa_core::{
+    Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World,
+    WorldConfig,
+};
+
+/// Depth of the catch floor below the box bottom, m.
+pub const SINK_DEPTH_M: f64 = 0.05;
+/// Rest criterion (whole-sample kinetic energy as if moving at this speed), m/s.
+pub const REST_SPEED_M_S: f64 = 0.01;
+/// Shortest time a settling phase lasts, s (so that a momentarily slow sample is not taken for
+/// one at rest).
+pub const MIN_PHASE_S: f64 = 0.1;
+/// Longest a settling phase may last before the rig moves on anyway, s.
+pub const MAX_PHASE_S: f64 = 3.0;
+/// The scraper rides up over a caught seed when the seeds push on it with more than this, N
+/// (as a hand-held scraper does): a seed whose centre lies just below the rim, pushed against
+/// the far wall's top edge, cannot go anywhere, and a kinematic plate would crush it. Pushing
+/// the heap ahead takes about 1 N (0.1 kg at μ ≈ 0.5 plus its acceleration).
+pub const SCRAPER_LIFT_N: f64 = 20.0;
+
+const POUR: u8 = 0;
+const SCRAPE: u8 = 1;
+const SETTLE: u8 = 2;
+const BAFFLE: u8 = 3;
+const FLOW: u8 = 4;
+const DONE: u8 = 5;
+
+/// An open box of rectangles on a finite floor, with a scraper: what both rigs share.
+#[derive(Clone, Debug)]
+pub struct OpenBox {
+    /// Material table (seed = 0).
+    pub materials: MaterialTable,
+    /// Box material index.
+    pub box_material: u8,
+    /// The seeds.
+    pub pour: Pour,
+    /// Inner length (x), width (y) and height (z), m.
+    pub size: DVec3,
+    /// Mass poured, kg.
+    pub pour_mass_kg: f64,
+    /// Scraper speed, m/s.
+    pub scraper_speed_m_s: f64,
+    /// Time step, s.
+    pub dt: f64,
+    n_seeds: usize,
+}
+
+// Walls of an [`OpenBox`], in this order: floor, left (x = 0), right (x = L, the pile's
+// baffle), front (y = 0), back (y = W), the catch floor, the scraper.
+const RIGHT: usize = 2;
+const SCRAPER: usize = 6;
+
+fn rect(center: DVec3, normal: DVec3, u: DVec3, half: [f64; 2], m: u8) -> Wall {
+    Wall::new(
+        WallShape::Rectangle {
+            center,
+            normal,
+            u,
+            half_extents: half,
+        },
+        m,
+    )
+}
+
+impl OpenBox {
+    /// A box of `size` (m) filled with `pour_mass_kg` of seeds.
+    pub fn new(
+        materials: MaterialTable,
+        box_material: u8,
+        pour: Pour,
+        size: DVec3,
+        pour_mass_kg: f64,
+        scraper_speed_m_s: f64,
+        dt: f64,
+    ) -> Result<Self, ParamError> {
+        let reach = pour.reach();
+        let bad = |field, value, range| Err(ParamError { field, value, range });
+        if !(size.min_element() >= 4.0 * reach && size.max_element() <= 2.0) {
+            return bad(
+                "box_mm (smallest side)",
+                size.min_element() * 1e3,
+                "at least four seed reaches, at most 2000 mm",
+            );
+        }
+        if !(scraper_speed_m_s > 0.0 && scraper_speed_m_s <= 20.0) {
+            return bad("scraper_speed_m_s", scraper_speed_m_s, "(0, 20] m/s");
+        }
+        let rho = materials
+            .material(chufa_contact::materials::SEED)
+            .map_or(f64::NAN, |m| m.density);
+        let vol = size.x * size.y * size.z;
+        if !(pour_mass_kg >= 10.0 * pour.template.mass && pour_mass_kg <= 2.0 * rho * vol) {
+            return bad(
+                "fill_solid_fraction",
+                pour_mass_kg / (rho * vol),
+                "at least 10 seeds, at most 2 box volumes of solid seed",
+            );
+        }
+        let n_seeds = pour.count_for_mass(pour_mass_kg, 1_000_000);
+        Ok(OpenBox {
+            materials,
+            box_material,
+            pour,
+            size,
+            pour_mass_kg,
+            scraper_speed_m_s,
+            dt,
+            n_seeds,
+        })
+    }
+
+    /// Seeds poured.
+    pub fn seeds(&self) -> usize {
+        self.n_seeds
+    }
+
+    fn region(&self) -> Region {
+        Region::Rect {
+            min: DVec2::splat(1e-4),
+            max: DVec2::new(self.size.x, self.size.y) - 1e-4,
+        }
+    }
+
+    fn z0(&self) -> f64 {
+        self.pour.reach() + 2e-4
+    }
+
+    fn column_top(&self) -> f64 {
+        let per = self.pour.per_layer(&self.region()).max(1);
+        let layers = self.n_seeds.div_ceil(per);
+        self.z0() + layers as f64 * self.pour.pitch() + self.pour.reach()
+    }
+
+    fn scraper_start(&self) -> f64 {
+        -2.0 * self.pour.reach()
+    }
+
+    fn config(&self) -> WorldConfig {
+        let r = self.pour.reach();
+        let mut c = WorldConfig::new(
+            self.dt,
+            DVec3::new(-0.05 - 2.0 * r, -0.02, -SINK_DEPTH_M - 0.01),
+            DVec3::new(
+                self.size.x + 0.1,
+                self.size.y + 0.02,
+                self.column_top().max(self.size.z) + 0.01,
+            ),
+        );
+        c.max_overlap_fraction = crate::direct_shear::OVERLAP_GUARD;
+        c
+    }
+
+    fn setup(&self, world: &mut World<'_>) -> Result<(), Error> {
+        let (l, w, h, m) = (self.size.x, self.size.y, self.size.z, self.box_material);
+        let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+        world.add_wall(rect(
+            DVec3::new(0.5 * l, 0.5 * w, 0.0),
+            z,
+            x,
+            [0.5 * l, 0.5 * w],
+            m,
+        ))?;
+        world.add_wall(rect(
+            DVec3::new(0.0, 0.5 * w, 0.5 * h),
+            x,
+            y,
+            [0.5 * w, 0.5 * h],
+            m,
+        ))?;
+        world.add_wall(rect(
+            DVec3::new(l, 0.5 * w, 0.5 * h),
+            -x,
+            y,
+            [0.5 * w, 0.5 * h],
+            m,
+        ))?;
+        world.add_wall(rect(
+            DVec3::new(0.5 * l, 0.0, 0.5 * h),
+            y,
+            x,
+            [0.5 * l, 0.5 * h],
+            m,
+        ))?;
+        world.add_wall(rect(
+            DVec3::new(0.5 * l, w, 0.5 * h),
+            -y,
+            x,
+            [0.5 * l, 0.5 * h],
+            m,
+        ))?;
+        world.add_wall(Wall::plane(DVec3::new(0.0, 0.0, -SINK_DEPTH_M), z, m))?;
+        // The scraper: a vertical plate whose lower edge runs along the box top.
+        let above = self.column_top().max(h) - h;
+        let mut s = rect(
+            DVec3::new(self.scraper_start(), 0.5 * w, h + 0.5 * above),
+            x,
+            y,
+            [0.5 * w + 0.01, 0.5 * above],
+            m,
+        );
+        s.enabled = false;
+        world.add_wall(s)?;
+        self.pour.fill(world, &self.region(), self.z0(), self.n_seeds)?;
+        Ok(())
+    }
+
+    /// Mass of the seeds whose centre of mass lies inside the box, kg.
+    pub fn mass_inside(&self, world: &World<'_>) -> f64 {
+        let s = self.size;
+        world
+            .bodies()
+            .iter()
+            .filter(|b| {
+                let p = b.position;
+                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0 && p.z <= s.z
+            })
+            .map(|b| b.mass)
+            .sum()
+    }
+
+    fn scraper_x(world: &World<'_>) -> f64 {
+        match world.walls()[SCRAPER].shape {
+            WallShape::Rectangle { center, .. } => center.x,
+            _ => f64::NAN,
+        }
+    }
+
+    /// Whether the seeds above the box footprint have come to rest (those run out onto the
+    /// catch floor roll on and do not count).
+    pub fn at_rest(&self, world: &World<'_>) -> bool {
+        let s = self.size;
+        let r = self.pour.reach();
+        let (mut m, mut ke) = (0.0, 0.0);
+        for b in world.bodies() {
+            let p = b.position;
+            if p.x > -r && p.x < s.x + r && p.y > -r && p.y < s.y + r && p.z > -r {
+                m += b.mass;
+                ke += b.kinetic_energy();
+            }
+        }
+        ke <= 0.5 * m * REST_SPEED_M_S * REST_SPEED_M_S
+    }
+
+    /// Advance the shared phases (pour, scrape, settle); returns the phase after this step.
+    fn control(&self, world: &mut World<'_>, phase: &mut u8, since: &mut f64) {
+        let t = world.time();
+        let dwell = t - *since;
+        match *phase {
+            POUR => {
+                if (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S {
+                    world.walls_mut()[SCRAPER].enabled = true;
+                    world.set_wall_motion(
+                        SCRAPER,
+                        DVec3::new(self.scraper_speed_m_s, 0.0, 0.0),
+                        DVec3::ZERO,
+                    );
+                    *phase = SCRAPE;
+                    *since = t;
+                }
+            }
+            SCRAPE => {
+                let w = world.walls()[SCRAPER];
+                let edge = match w.shape {
+                    WallShape::Rectangle {
+                        center,
+                        half_extents,
+                        ..
+                    } => center.z - half_extents[1],
+                    _ => f64::NAN,
+                };
+                let vz = if w.force.length() > SCRAPER_LIFT_N {
+                    self.scraper_speed_m_s
+                } else if edge > self.size.z {
+                    -self.scraper_speed_m_s.min((edge - self.size.z) / world.config().dt)
+                } else {
+                    0.0
+                };
+                world.set_wall_motion(
+                    SCRAPER,
+                    DVec3::new(self.scraper_speed_m_s, 0.0, vz),
+                    DVec3::ZERO,
+                );
+                if Self::scraper_x(world) > self.size.x + 2.0 * self.pour.reach() {
+                    world.set_wall_motion(SCRAPER, DVec3::ZERO, DVec3::ZERO);
+                    world.walls_mut()[SCRAPER].enabled = false;
+                    *phase = SETTLE;
+                    *since = t;
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+const BULK_OUTPUTS: &[OutputSpec] = &[
+    OutputSpec {
+        key: "bulk_density_kg_m3",
+        unit: "kg/m3",
+        doc: "mass left in the box after scraping over the box volume",
+    },
+    OutputSpec {
+        key: "solid_fraction",
+        unit: "1",
+        doc: "bulk density over the seed density",
+    },
+    OutputSpec {
+        key: "mass_in_box_g",
+        unit: "g",
+        doc: "mass of the seeds whose centre lies in the box",
+    },
+];
+
+const BULK_SERIES: &[OutputSpec] = &[
+    OutputSpec {
+        key: "mass_in_box_g",
+        unit: "g",
+        doc: "seeds in the box",
+    },
+    OutputSpec {
+        key: "kinetic_energy_j",
+        unit: "J",
+        doc: "kinetic energy of all seeds",
+    },
+];
+
+/// The bulk density test (Section 6.2): seeds poured over a 75 × 75 × 65 mm PMMA box until a
+/// heap forms, scraped level at 0.5 m/s, mass left over box volume.
+#[derive(Clone, Debug)]
+pub struct BulkDensity {
+    /// Box, seeds and scraper.
+    pub open_box: OpenBox,
+    phase: u8,
+    since: f64,
+    result: Option<f64>,
+}
+
+impl BulkDensity {
+    /// The test with `open_box`.
+    pub fn new(open_box: OpenBox) -> Self {
+        BulkDensity {
+            open_box,
+            phase: POUR,
+            since: 0.0,
+            result: None,
+        }
+    }
+}
+
+fn seed_density(m: &MaterialTable) -> f64 {
+    m.material(chufa_contact::materials::SEED)
+        .map_or(f64::NAN, |m| m.density)
+}
+
+fn phase_name(p: u8) -> &'static str {
+    match p {
+        POUR => "pour",
+        SCRAPE => "scrape",
+        SETTLE => "settle",
+        BAFFLE => "baffle",
+        FLOW => "flow",
+        _ => "done",
+    }
+}
+
+impl Rig for BulkDensity {
+    fn name(&self) -> &'static str {
+        "bulk-density"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        BULK_OUTPUTS
+    }
+    fn materials(&self) -> Result<MaterialTable, Error> {
+        Ok(self.open_box.materials.clone())
+    }
+    fn config(&self) -> WorldConfig {
+        self.open_box.config()
+    }
+    fn capacity(&self) -> (usize, usize) {
+        let n = self.open_box.n_seeds;
+        (n, n * self.open_box.pour.template.spheres.len())
+    }
+    fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
+        self.phase = POUR;
+        self.since = 0.0;
+        self.result = None;
+        self.open_box.setup(world)
+    }
+    fn control(&mut self, world: &mut World<'_>) -> Control {
+        self.open_box
+            .control(world, &mut self.phase, &mut self.since);
+        if self.phase == SETTLE {
+            let dwell = world.time() - self.since;
+            if (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S {
+                let s = self.open_box.size;
+                self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
+                self.phase = DONE;
+            }
+        }
+        if self.phase == DONE {
+            Control::Done
+        } else {
+            Control::Continue
+        }
+    }
+    fn output(&self, key: &str) -> Option<f64> {
+        let rho_b = self.result?;
+        let s = self.open_box.size;
+        match key {
+            "bulk_density_kg_m3" => Some(rho_b),
+            "solid_fraction" => Some(rho_b / seed_density(&self.open_box.materials)),
+            "mass_in_box_g" => Some(rho_b * s.x * s.y * s.z * 1e3),
+            _ => None,
+        }
+    }
+    fn phase(&self) -> &'static str {
+        phase_name(self.phase)
+    }
+    fn max_steps(&self, _world: &World<'_>) -> u64 {
+        let b = &self.open_box;
+        let scrape = (b.size.x + 4.0 * b.pour.reach()) / b.scraper_speed_m_s;
+        ((2.0 * MAX_PHASE_S + scrape) / b.dt) as u64 + 1000
+    }
+    fn series(&self) -> &'static [OutputSpec] {
+        BULK_SERIES
+    }
+    fn sample(&self, world: &World<'_>, values: &mut [f64]) {
+        let v = [
+            self.open_box.mass_inside(world) * 1e3,
+            world.kinetic_energy(),
+        ];
+        for (o, x) in values.iter_mut().zip(v) {
+            *o = x;
+        }
+    }
+    fn save_state(&self, out: &mut [f64]) -> usize {
+        out[..3].copy_from_slice(&[
+            self.phase as f64,
+            self.since,
+            self.result.unwrap_or(f64::NAN),
+        ]);
+        3
+    }
+    fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
+        let [p, since, r] = <[f64; 3]>::try_from(s).map_err(|_| ParamError {
+            field: "bulk-density state",
+            value: s.len() as f64,
+            range: "3 values",
+        })?;
+        self.phase = p as u8;
+        self.since = since;
+        self.result = (!r.is_nan()).then_some(r);
+        Ok(())
+    }
+}
+
+const PILE_OUTPUTS: &[OutputSpec] = &[
+    OutputSpec {
+        key: "angle_of_repose_deg",
+        unit: "deg",
+        doc: "slope of a line fitted to the remaining free surface (silhouette against the side wall)",
+    },
+    OutputSpec {
+        key: "fit_r_squared",
+        unit: "1",
+        doc: "R² of the surface line",
+    },
+    OutputSpec {
+        key: "mass_in_box_g",
+        unit: "g",
+        doc: "mass of the seeds left in the box",
+    },
+];
+
+const PILE_SERIES: &[OutputSpec] = &[
+    OutputSpec {
+        key: "baffle_lift_mm",
+        unit: "mm",
+        doc: "how far the right baffle has risen",
+    },
+    OutputSpec {
+        key: "mass_in_box_g",
+        unit: "g",
+        doc: "seeds in the box",
+    },
+    OutputSpec {
+        key: "kinetic_energy_j",
+        unit: "J",
+        doc: "kinetic energy of all seeds",
+    },
+];
+
+/// Surface bins along x of the angle-of-repose fit.
+pub const PROFILE_BINS: usize = 12;
+
+/// The piling test (Section 6.1): a 120 mm PMMA cube filled and levelled, then its right
+/// baffle is pulled up at `baffle_speed_m_s` and the seeds run out; the angle of repose is the
+/// slope of the free surface left in the box.
+///
+/// The surface is the silhouette seen through the transparent side wall (as the paper's
+/// photograph): in each of [`PROFILE_BINS`] bins along x, the highest sphere top. The line is
+/// fitted to the bins whose height lies between 10 % and 90 % of the silhouette's range (the
+/// plateau at the left wall and the bare floor at the outlet are not the slope).
+#[derive(Clone, Debug)]
+pub struct Pile {
+    /// Box, seeds and scraper.
+    pub open_box: OpenBox,
+    /// Speed of the baffle, m/s.
+    pub baffle_speed_m_s: f64,
+    phase: u8,
+    since: f64,
+    angle: Option<(f64, f64, f64)>,
+}
+
+impl Pile {
+    /// The test with `open_box` and a baffle rising at `baffle_speed_m_s`.
+    pub fn new(open_box: OpenBox, baffle_speed_m_s: f64) -> Result<Self, ParamError> {
+        if !(baffle_speed_m_s > 0.0 && baffle_speed_m_s <= 20.0) {
+            return Err(ParamError {
+                field: "baffle_speed_m_s",
+                value: baffle_speed_m_s,
+                range: "(0, 20] m/s",
+            });
+        }
+        Ok(Pile {
+            open_box,
+            baffle_speed_m_s,
+            phase: POUR,
+            since: 0.0,
+            angle: None,
+        })
+    }
+
+    fn baffle_lift(world: &World<'_>, h: f64) -> f64 {
+        match world.walls()[RIGHT].shape {
+            WallShape::Rectangle { center, .. } => center.z - 0.5 * h,
+            _ => f64::NAN,
+        }
+    }
+
+    /// The silhouette's line: (angle °, R², mass left kg).
+    pub fn measure(&self, world: &World<'_>) -> (f64, f64, f64) {
+        let s = self.open_box.size;
+        let mut top = [f64::NEG_INFINITY; PROFILE_BINS];
+        for sp in world.spheres() {
+            let p = sp.position;
+            if p.x < 0.0 || p.x > s.x || p.z < 0.0 {
+                continue;
+            }
+            let k = ((p.x / s.x * PROFILE_BINS as f64) as usize).min(PROFILE_BINS - 1);
+            top[k] = top[k].max(p.z + sp.radius);
+        }
+        let hi = top.iter().copied().fold(0.0, f64::max);
+        let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for (k, &z) in top.iter().enumerate() {
+            if z > 0.1 * hi && z < 0.9 * hi {
+                let x = (k as f64 + 0.5) / PROFILE_BINS as f64 * s.x;
+                n += 1.0;
+                sx += x;
+                sy += z;
+                sxx += x * x;
+                sxy += x * z;
+                syy += z * z;
+            }
+        }
+        let mass = self.open_box.mass_inside(world);
+        if n < 3.0 {
+            return (f64::NAN, f64::NAN, mass);
+        }
+        let vx = sxx - sx * sx / n;
+        let vy = syy - sy * sy / n;
+        let cxy = sxy - sx * sy / n;
+        let slope = cxy / vx;
+        let r2 = if vy > 0.0 { cxy * cxy / (vx * vy) } else { 1.0 };
+        (libm::atan(slope.abs()).to_degrees(), r2, mass)
+    }
+}
+
+impl Rig for Pile {
+    fn name(&self) -> &'static str {
+        "pile"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        PILE_OUTPUTS
+    }
+    fn materials(&self) -> Result<MaterialTable, Error> {
+        Ok(self.open_box.materials.clone())
+    }
+    fn config(&self) -> WorldConfig {
+        self.open_box.config()
+    }
+    fn capacity(&self) -> (usize, usize) {
+        let n = self.open_box.n_seeds;
+        (n, n * self.open_box.pour.template.spheres.len())
+    }
+    fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
+        self.phase = POUR;
+        self.since = 0.0;
+        self.angle = None;
+        self.open_box.setup(world)
+    }
+    fn control(&mut self, world: &mut World<'_>) -> Control {
+        self.open_box
+            .control(world, &mut self.phase, &mut self.since);
+        let t = world.time();
+        let dwell = t - self.since;
+        let rested =
+            (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S;
+        let h = self.open_box.size.z;
+        match self.phase {
+            SETTLE if rested => {
+                world.set_wall_motion(
+                    RIGHT,
+                    DVec3::new(0.0, 0.0, self.baffle_speed_m_s),
+                    DVec3::ZERO,
+                );
+                self.phase = BAFFLE;
+                self.since = t;
+            }
+            BAFFLE if Self::baffle_lift(world, h) > h + 2.0 * self.open_box.pour.reach() => {
+                world.set_wall_motion(RIGHT, DVec3::ZERO, DVec3::ZERO);
+                world.walls_mut()[RIGHT].enabled = false;
+                self.phase = FLOW;
+                self.since = t;
+            }
+            FLOW if rested && dwell >= 3.0 * MIN_PHASE_S => {
+                self.angle = Some(self.measure(world));
+                self.phase = DONE;
+            }
+            _ => {}
+        }
+        if self.phase == DONE {
+            Control::Done
+        } else {
+            Control::Continue
+        }
+    }
+    fn output(&self, key: &str) -> Option<f64> {
+        let (a, r2, m) = self.angle?;
+        match key {
+            "angle_of_repose_deg" => Some(a),
+            "fit_r_squared" => Some(r2),
+            "mass_in_box_g" => Some(m * 1e3),
+            _ => None,
+        }
+    }
+    fn phase(&self) -> &'static str {
+        phase_name(self.phase)
+    }
+    fn max_steps(&self, _world: &World<'_>) -> u64 {
+        let b = &self.open_box;
+        let scrape = (b.size.x + 4.0 * b.pour.reach()) / b.scraper_speed_m_s;
+        let lift = (b.size.z + 2.0 * b.pour.reach()) / self.baffle_speed_m_s;
+        ((3.0 * MAX_PHASE_S + scrape + lift) / b.dt) as u64 + 1000
+    }
+    fn series(&self) -> &'static [OutputSpec] {
+        PILE_SERIES
+    }
+    fn sample(&self, world: &World<'_>, values: &mut [f64]) {
+        let lift = if self.phase >= BAFFLE {
+            Self::baffle_lift(world, self.open_box.size.z) * 1e3
+        } else {
+            0.0
+        };
+        let v = [
+            lift,
+            self.open_box.mass_inside(world) * 1e3,
+            world.kinetic_energy(),
+        ];
+        for (o, x) in values.iter_mut().zip(v) {
+            *o = x;
+        }
+    }
+    fn save_state(&self, out: &mut [f64]) -> usize {
+        let (a, r, m) = self.angle.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        out[..5].copy_from_slice(&[self.phase as f64, self.since, a, r, m]);
+        5
+    }
+    fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
+        let [p, since, a, r, m] = <[f64; 5]>::try_from(s).map_err(|_| ParamError {
+            field: "pile state",
+            value: s.len() as f64,
+            range: "5 values",
+        })?;
+        self.phase = p as u8;
+        self.since = since;
+        self.angle = (!a.is_nan() || !m.is_nan()).then_some((a, r, m));
+        Ok(())
+    }
+}
