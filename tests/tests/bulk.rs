@@ -219,3 +219,74 @@ fn annulus_wall_is_a_flat_ring_with_rounded_edges() {
     let outside = ring.proximity(DVec3::new(0.0, -0.053, 0.004), 1.0).unwrap();
     assert!((outside.distance - 0.005).abs() < 1e-15);
 }
+
+/// An open PMMA box of Jinong 1 spheres with seed–seed friction `mu` and rolling friction
+/// `mu_r`, fast profile.
+fn open_box(size: DVec3, fill: f64, mu: f64, mu_r: f64, seed: u64) -> chufa_rigs::OpenBox {
+    let v: &'static dyn Variety = &chufa_seeds::Jinong1;
+    let mut mats = material_table(v, ParameterSet::Calibrated).unwrap();
+    let ss = mats.interaction(SEED, SEED).unwrap();
+    mats.set_pair(
+        SEED,
+        SEED,
+        Interaction::new(ss.restitution, mu, mu_r).unwrap(),
+    )
+    .unwrap();
+    let pour = Pour::new(sphere_seed(v), 0.23, seed).unwrap();
+    let dt = 0.3 * rayleigh_time_step(pour.smallest_radius(), mats.material(SEED).unwrap());
+    let mass = fill * v.density_kg_m3() * size.x * size.y * size.z;
+    chufa_rigs::OpenBox::new(mats, PMMA, pour, size, mass, 0.5, dt).unwrap()
+}
+
+fn output(out: &chufa::Outcome, key: &str) -> f64 {
+    out.outputs.iter().find(|(k, _)| *k == key).unwrap().1
+}
+
+/// Angle of repose (°) and mass left in the box (g).
+fn pile(mu: f64, mu_r: f64, seed: u64) -> (f64, f64) {
+    // A 60 mm cube (half the paper's, about 270 seeds): CI size.
+    let b = open_box(DVec3::splat(0.06), 0.55, mu, mu_r, seed);
+    let mut rig = chufa_rigs::Pile::new(b, 1.0).unwrap();
+    let one = Threads::new(1).unwrap();
+    let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    (
+        output(&out, "angle_of_repose_deg"),
+        output(&out, "mass_in_box_g"),
+    )
+}
+
+#[test]
+fn angle_of_repose_rises_with_friction_and_rolling_resistance_holds_seeds_back() {
+    // Measured on three pours each: μs 0.1 gives 18.8°/14.7°/15.7° (35.2/33.5/35.9 g left),
+    // μs 0.8 32.1°/30.7°/33.2° (59.1/60.1/60.9 g); μs 0.8 with μr 0.3 keeps 74.5-75.9 g, a
+    // heap that barely runs out (its few slope cells give no usable line). The 60 mm box is
+    // seven seeds wide, so single pours spread by about ±3°; the 13° the friction moves the
+    // angle and the 15 g the rolling resistance moves the mass stand far above that.
+    let (smooth, m_smooth) = pile(0.1, 0.05, 1);
+    let (rough, m_rough) = pile(0.8, 0.05, 1);
+    let (_, m_rolling) = pile(0.8, 0.3, 1);
+    assert!(rough > smooth + 8.0, "μs 0.8: {rough}°, μs 0.1: {smooth}°");
+    assert!(
+        m_smooth < m_rough && m_rough + 5.0 < m_rolling,
+        "mass left {m_smooth} < {m_rough} < {m_rolling} g"
+    );
+    // The range of cohesionless grains' angles of repose, 10° (near-frictionless) to 45°.
+    for a in [smooth, rough] {
+        assert!((10.0..45.0).contains(&a), "angle {a}°");
+    }
+}
+
+#[test]
+fn bulk_density_lies_between_loose_and_close_packing() {
+    let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
+    let mut rig = chufa_rigs::BulkDensity::new(b);
+    let one = Threads::new(1).unwrap();
+    let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    let phi = output(&out, "solid_fraction");
+    // Frictional spheres pack randomly at 0.55 (loose, μ → ∞) to 0.64 (close); a box five to six
+    // seeds wide loses 10-20 % to the looser layers at its walls and the scraped top (the
+    // full-size 75 mm box gives 0.47), so 0.35 to 0.64.
+    assert!((0.35..0.64).contains(&phi), "solid fraction {phi}");
+    let rho = output(&out, "bulk_density_kg_m3");
+    assert!((rho - phi * 1340.0).abs() < 1e-9 * rho);
+}

@@ -13,8 +13,7 @@
 use crate::pour::{Pour, Region};
 use chufa_core::glam::{DVec2, DVec3};
 use chufa_core::{
-    Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World,
-    WorldConfig,
+    Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World, WorldConfig,
 };
 
 /// Depth of the catch floor below the box bottom, m.
@@ -88,7 +87,13 @@ impl OpenBox {
         dt: f64,
     ) -> Result<Self, ParamError> {
         let reach = pour.reach();
-        let bad = |field, value, range| Err(ParamError { field, value, range });
+        let bad = |field, value, range| {
+            Err(ParamError {
+                field,
+                value,
+                range,
+            })
+        };
         if !(size.min_element() >= 4.0 * reach && size.max_element() <= 2.0) {
             return bad(
                 "box_mm (smallest side)",
@@ -121,6 +126,15 @@ impl OpenBox {
             dt,
             n_seeds,
         })
+    }
+
+    /// Equivalent diameter of the mean seed, m.
+    pub fn seed_diameter(&self) -> f64 {
+        let rho = self
+            .materials
+            .material(chufa_contact::materials::SEED)
+            .map_or(f64::NAN, |m| m.density);
+        libm::cbrt(6.0 * self.pour.template.mass / (rho * core::f64::consts::PI))
     }
 
     /// Seeds poured.
@@ -214,7 +228,8 @@ impl OpenBox {
         );
         s.enabled = false;
         world.add_wall(s)?;
-        self.pour.fill(world, &self.region(), self.z0(), self.n_seeds)?;
+        self.pour
+            .fill(world, &self.region(), self.z0(), self.n_seeds)?;
         Ok(())
     }
 
@@ -260,17 +275,15 @@ impl OpenBox {
         let t = world.time();
         let dwell = t - *since;
         match *phase {
-            POUR => {
-                if (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S {
-                    world.walls_mut()[SCRAPER].enabled = true;
-                    world.set_wall_motion(
-                        SCRAPER,
-                        DVec3::new(self.scraper_speed_m_s, 0.0, 0.0),
-                        DVec3::ZERO,
-                    );
-                    *phase = SCRAPE;
-                    *since = t;
-                }
+            POUR if (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S => {
+                world.walls_mut()[SCRAPER].enabled = true;
+                world.set_wall_motion(
+                    SCRAPER,
+                    DVec3::new(self.scraper_speed_m_s, 0.0, 0.0),
+                    DVec3::ZERO,
+                );
+                *phase = SCRAPE;
+                *since = t;
             }
             SCRAPE => {
                 let w = world.walls()[SCRAPER];
@@ -285,7 +298,9 @@ impl OpenBox {
                 let vz = if w.force.length() > SCRAPER_LIFT_N {
                     self.scraper_speed_m_s
                 } else if edge > self.size.z {
-                    -self.scraper_speed_m_s.min((edge - self.size.z) / world.config().dt)
+                    -self
+                        .scraper_speed_m_s
+                        .min((edge - self.size.z) / world.config().dt)
                 } else {
                     0.0
                 };
@@ -503,17 +518,21 @@ const PILE_SERIES: &[OutputSpec] = &[
     },
 ];
 
-/// Surface bins along x of the angle-of-repose fit.
-pub const PROFILE_BINS: usize = 12;
+/// Most surface cells along a side of the angle-of-repose fit.
+pub const MAX_CELLS: usize = 64;
 
 /// The piling test (Section 6.1): a 120 mm PMMA cube filled and levelled, then its right
 /// baffle is pulled up at `baffle_speed_m_s` and the seeds run out; the angle of repose is the
 /// slope of the free surface left in the box.
 ///
-/// The surface is the silhouette seen through the transparent side wall (as the paper's
-/// photograph): in each of [`PROFILE_BINS`] bins along x, the highest sphere top. The line is
-/// fitted to the bins whose height lies between 10 % and 90 % of the silhouette's range (the
-/// plateau at the left wall and the bare floor at the outlet are not the slope).
+/// The surface: the box floor is divided into square cells one mean seed diameter wide, each
+/// holding the height of its highest sphere top, and the line z = a + b x is fitted to the cells
+/// whose height lies between 10 % and 90 % of the highest (the plateau at the left wall and the
+/// bare floor at the outlet are not the slope). The paper fits the silhouette in a photograph
+/// (one profile along x); in a seven-seed-wide box that profile has a handful of points and
+/// spread 11°-31° over four pours of one friction, all the surface cells 19°-31°. When
+/// rolling resistance keeps the heap from running out, the slope has too few cells for a line
+/// (R² below 0.5): then `fit_r_squared` says so and `mass_in_box_g` is the measure.
 #[derive(Clone, Debug)]
 pub struct Pile {
     /// Box, seeds and scraper.
@@ -551,29 +570,39 @@ impl Pile {
         }
     }
 
-    /// The silhouette's line: (angle °, R², mass left kg).
+    /// The free surface's slope: (angle °, R², mass left kg).
     pub fn measure(&self, world: &World<'_>) -> (f64, f64, f64) {
         let s = self.open_box.size;
-        let mut top = [f64::NEG_INFINITY; PROFILE_BINS];
+        let cell = self.open_box.seed_diameter();
+        let nx = ((s.x / cell) as usize).clamp(1, MAX_CELLS);
+        let ny = ((s.y / cell) as usize).clamp(1, MAX_CELLS);
+        let mut top = [[f64::NEG_INFINITY; MAX_CELLS]; MAX_CELLS];
         for sp in world.spheres() {
             let p = sp.position;
-            if p.x < 0.0 || p.x > s.x || p.z < 0.0 {
+            if p.x < 0.0 || p.x > s.x || p.y < 0.0 || p.y > s.y || p.z < 0.0 {
                 continue;
             }
-            let k = ((p.x / s.x * PROFILE_BINS as f64) as usize).min(PROFILE_BINS - 1);
-            top[k] = top[k].max(p.z + sp.radius);
+            let i = ((p.x / s.x * nx as f64) as usize).min(nx - 1);
+            let j = ((p.y / s.y * ny as f64) as usize).min(ny - 1);
+            top[i][j] = top[i][j].max(p.z + sp.radius);
         }
-        let hi = top.iter().copied().fold(0.0, f64::max);
+        let hi = top[..nx]
+            .iter()
+            .flat_map(|row| row[..ny].iter())
+            .copied()
+            .fold(0.0, f64::max);
         let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for (k, &z) in top.iter().enumerate() {
-            if z > 0.1 * hi && z < 0.9 * hi {
-                let x = (k as f64 + 0.5) / PROFILE_BINS as f64 * s.x;
-                n += 1.0;
-                sx += x;
-                sy += z;
-                sxx += x * x;
-                sxy += x * z;
-                syy += z * z;
+        for (i, row) in top[..nx].iter().enumerate() {
+            for &z in &row[..ny] {
+                if z > 0.1 * hi && z < 0.9 * hi {
+                    let x = (i as f64 + 0.5) / nx as f64 * s.x;
+                    n += 1.0;
+                    sx += x;
+                    sy += z;
+                    sxx += x * x;
+                    sxy += x * z;
+                    syy += z * z;
+                }
             }
         }
         let mass = self.open_box.mass_inside(world);
@@ -617,8 +646,7 @@ impl Rig for Pile {
             .control(world, &mut self.phase, &mut self.since);
         let t = world.time();
         let dwell = t - self.since;
-        let rested =
-            (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S;
+        let rested = (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S;
         let h = self.open_box.size.z;
         match self.phase {
             SETTLE if rested => {
