@@ -9,7 +9,7 @@ use chufa::parallel::Threads;
 use chufa::params::{self, Kind, Spec};
 use chufa::seeds_cli::{self, Builder};
 use chufa::{Outcome, execute_from, files};
-use chufa_contact::PaperModel;
+use chufa_contact::EffectsModel;
 use chufa_contact::materials;
 use chufa_core::{Clump, Rig};
 use chufa_rigs::{FreeFall, Particle};
@@ -476,6 +476,20 @@ const BULK_MATERIALS: &[Spec] = &[
         default: "measured",
         kind: number(0.0, true, 1.0, false),
         doc: "seed-box restitution (calibrated PMMA: 0.55, Table 11; Table 7 factor H)",
+    },
+    Spec {
+        key: "seed_seed.cohesion_j_m3",
+        unit: "J/m3",
+        default: "0",
+        kind: number(0.0, false, 1e8, false),
+        doc: "seed-seed cohesion energy density (linear cohesion, EDEM style; an effect the paper's model lacks)",
+    },
+    Spec {
+        key: "seed_box.cohesion_j_m3",
+        unit: "J/m3",
+        default: "0",
+        kind: number(0.0, false, 1e8, false),
+        doc: "seed-box cohesion energy density (linear cohesion)",
     },
     Spec {
         key: "box",
@@ -1173,10 +1187,14 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             )
             .map_err(bad)?;
             if pile {
-                let p = chufa_rigs::Pile::new(b, n("baffle_speed_m_s").unwrap_or(1.0)).map_err(bad)?;
+                let p =
+                    chufa_rigs::Pile::new(b, n("baffle_speed_m_s").unwrap_or(1.0)).map_err(bad)?;
                 (AnyRig::Pile(Box::new(p)), 0.3)
             } else {
-                (AnyRig::BulkDensity(Box::new(chufa_rigs::BulkDensity::new(b))), 0.3)
+                (
+                    AnyRig::BulkDensity(Box::new(chufa_rigs::BulkDensity::new(b))),
+                    0.3,
+                )
             }
         }
         other => {
@@ -1199,6 +1217,18 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     }
     rig.set_dt(dt);
     Ok((rig, d_eq))
+}
+
+/// The contact model of a run: the paper's, with the effects its parameters switch on.
+fn effects_model(p: &std::collections::BTreeMap<String, params::Param>) -> EffectsModel {
+    (
+        chufa_contact::HertzMindlin,
+        chufa_contact::ConstantTorque,
+        chufa_contact::LinearCohesion {
+            particle_j_m3: params::number(p, "seed_seed.cohesion_j_m3").unwrap_or(0.0),
+            wall_j_m3: params::number(p, "seed_box.cohesion_j_m3").unwrap_or(0.0),
+        },
+    )
 }
 
 /// Coefficient of variation of a variety's seed volume: Table 2's sds propagated as independent.
@@ -1287,7 +1317,7 @@ fn drive(
     let bar = chufa::progress::Progress::new(json_out, ff.name());
     let result = execute_from(
         &mut ff,
-        &PaperModel::default(),
+        &effects_model(&req.params),
         &threads,
         resume.as_ref().map(|c| &c.world),
         |w, rig| {

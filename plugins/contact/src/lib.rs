@@ -6,12 +6,16 @@
 //!   (paper eq. 12).
 //! - [`Epsd`]: elastic–plastic spring–dashpot rolling resistance (Ai et al. 2011, model type C).
 //! - [`PerPairRolling`]: picks one of the two per material pair.
+//! - [`LinearCohesion`]: EDEM's linear cohesion, an effect the paper's model lacks.
 //! - [`materials`]: the paper's materials and pair values.
 //!
 //! Models compose as tuples: `(HertzMindlin, ConstantTorque)` is the paper's model.
 #![no_std]
 
+pub mod cohesion;
 pub mod materials;
+
+pub use cohesion::LinearCohesion;
 
 use chufa_core::glam::DVec3;
 use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, History, PairParams};
@@ -258,3 +262,7 @@ impl ContactModel for PerPairRolling {
 
 /// The paper's contact model: Hertz–Mindlin (no slip) with constant-torque rolling friction.
 pub type PaperModel = (HertzMindlin, ConstantTorque);
+
+/// The paper's model with the effects chufa can switch on at run time (all off by default, when
+/// it computes exactly what [`PaperModel`] does).
+pub type EffectsModel = (HertzMindlin, ConstantTorque, LinearCohesion);

@@ -91,6 +91,11 @@ const OUTPUTS: &[OutputSpec] = &[
         doc: "peak of the shear stress (0.25 mm window means) on the shear plane",
     },
     OutputSpec {
+        key: "residual_shear_stress_kpa",
+        unit: "kPa",
+        doc: "mean shear stress over the second half of the displacement (far less noisy than the peak)",
+    },
+    OutputSpec {
         key: "shear_displacement_at_max_mm",
         unit: "mm",
         doc: "displacement of the lower box at the peak",
@@ -143,6 +148,26 @@ const SERIES: &[OutputSpec] = &[
         unit: "mm",
         doc: "top plate above the box bottom (0 before loading)",
     },
+    OutputSpec {
+        key: "upper_ring_shear_kpa",
+        unit: "kPa",
+        doc: "part of the shear stress carried by the upper ring's wall",
+    },
+    OutputSpec {
+        key: "upper_flange_shear_kpa",
+        unit: "kPa",
+        doc: "part carried by the upper ring's bottom face and rim edge",
+    },
+    OutputSpec {
+        key: "plate_shear_kpa",
+        unit: "kPa",
+        doc: "part carried by the top plate",
+    },
+    OutputSpec {
+        key: "lower_box_shear_kpa",
+        unit: "kPa",
+        doc: "horizontal force the seeds exert on the lower box (bottom, ring, face), against the motion",
+    },
 ];
 
 /// A direct shear test.
@@ -194,8 +219,10 @@ struct State {
     tau_now: f64,
     disp: f64,
     max_overlap: f64,
+    late_sum: f64,
+    late_n: f64,
 }
-const STATE_LEN: usize = 16;
+const STATE_LEN: usize = 18;
 
 const FILL: u8 = 0;
 const LOAD: u8 = 1;
@@ -426,6 +453,10 @@ impl DirectShear {
         self.st.sigma_n += 1.0;
         self.st.win_sum += tau;
         self.st.win_n += 1.0;
+        if self.st.disp >= 0.5 * self.shear_displacement_m {
+            self.st.late_sum += tau;
+            self.st.late_n += 1.0;
+        }
         if self.st.disp - self.st.win_start >= WINDOW_M {
             let mean = self.st.win_sum / self.st.win_n;
             if mean > self.st.max_tau {
@@ -564,6 +595,9 @@ impl Rig for DirectShear {
             "sample_height_mm" if shearing => Some(self.st.sample_height * 1e3),
             "inertial_number" => Some(self.inertial_number()),
             "max_overlap_pct" if shearing => Some(self.st.max_overlap * 100.0),
+            "residual_shear_stress_kpa" if self.st.late_n > 0.0 => {
+                Some(self.st.late_sum / self.st.late_n * 1e-3)
+            }
             _ => None,
         }
     }
@@ -592,11 +626,17 @@ impl Rig for DirectShear {
         } else {
             0.0
         };
+        let w = world.walls();
+        let kpa = |f: f64| f / self.area() * 1e-3;
         let v = [
             self.st.disp * 1e3,
             self.st.tau_now * 1e-3,
             self.st.stress_f * 1e-3,
             plate,
+            kpa(w[UPPER_RING].force.x),
+            kpa(w[UPPER_FLANGE].force.x),
+            kpa(w[PLATE].force.x),
+            -kpa(w[BOTTOM].force.x + w[LOWER_RING].force.x + w[LOWER_FLANGE].force.x),
         ];
         for (o, x) in values.iter_mut().zip(v) {
             *o = x;
@@ -621,6 +661,8 @@ impl Rig for DirectShear {
             s.tau_now,
             s.disp,
             s.max_overlap,
+            s.late_sum,
+            s.late_n,
         ]);
         STATE_LEN
     }
@@ -628,7 +670,7 @@ impl Rig for DirectShear {
         let v = <[f64; STATE_LEN]>::try_from(state).map_err(|_| ParamError {
             field: "direct-shear state",
             value: state.len() as f64,
-            range: "16 values",
+            range: "18 values",
         })?;
         self.st = State {
             phase: v[0] as u8,
@@ -647,6 +689,8 @@ impl Rig for DirectShear {
             tau_now: v[13],
             disp: v[14],
             max_overlap: v[15],
+            late_sum: v[16],
+            late_n: v[17],
         };
         Ok(())
     }

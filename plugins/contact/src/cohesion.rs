@@ -1,0 +1,56 @@
+//! Cohesion as an effect plugin: EDEM's "linear cohesion" (Hertz–Mindlin with JKR-free bonding),
+//! F = k A with k the cohesion energy density (J/m³) and A = π R* δ the Hertz contact area.
+//!
+//! The force is attractive and acts only while the spheres overlap: it raises the elastic
+//! overlap a given load needs and so the friction a contact can carry, which is how a
+//! cohesionless model's shear strength gains an intercept. It pulls nothing apart at contact
+//! (A → 0 as δ → 0), as in EDEM. Placed after [`crate::HertzMindlin`] in a tuple, it changes the
+//! normal force; the Coulomb limit follows through the overlap on the next steps.
+//!
+//! Moisture-bound seeds (the paper's 28–36 % moisture) hold liquid bridges whose capillary force
+//! needs a range beyond contact; linear cohesion is the engineering stand-in EDEM users take
+//! for it, and the one calibrated against shear tests.
+
+use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, History, PairParams};
+
+/// Linear cohesion with separate energy densities for seed–seed and seed–wall contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinearCohesion {
+    /// Cohesion energy density of particle–particle contacts, J/m³ (0: off).
+    pub particle_j_m3: f64,
+    /// Cohesion energy density of particle–wall contacts, J/m³ (0: off).
+    pub wall_j_m3: f64,
+}
+
+impl LinearCohesion {
+    /// The attraction of a contact of overlap `delta` and effective radius `r_eff`, N.
+    #[inline(always)]
+    pub fn force_n(k: f64, r_eff: f64, delta: f64) -> f64 {
+        k * core::f64::consts::PI * r_eff * delta
+    }
+}
+
+impl ContactModel for LinearCohesion {
+    fn capabilities(&self) -> Capabilities {
+        Capabilities::default()
+    }
+
+    #[inline(always)]
+    fn force(
+        &self,
+        g: &ContactGeometry,
+        _p: &PairParams,
+        _h: &mut History,
+        out: &mut ContactForce,
+    ) {
+        let k = if g.wall {
+            self.wall_j_m3
+        } else {
+            self.particle_j_m3
+        };
+        if k == 0.0 || g.overlap <= 0.0 {
+            return;
+        }
+        out.normal -= Self::force_n(k, g.eff_radius, g.overlap);
+    }
+}
