@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod checkpoint;
 pub mod doe;
+pub mod doe_cli;
 pub mod execute;
 pub mod files;
 pub mod output;

@@ -57,6 +57,15 @@ enum Command {
     Shape(ShapeArgs),
     /// Draw a size population and summarise it.
     Population(PopulationArgs),
+    /// Designs of experiments (Plackett-Burman, steepest ascent, Box-Behnken, central
+    /// composite), printed as CSV or run as a campaign (`--run`).
+    Doe(chufa::doe_cli::DoeArgs),
+    /// Two-level ANOVA of a results CSV (main effects, F, p; the paper's Table 9).
+    Anova(chufa::doe_cli::AnovaArgs),
+    /// Quadratic response surfaces of a results CSV, and the parameter set that meets targets.
+    Rsm(chufa::doe_cli::RsmArgs),
+    /// Run one campaign case file (what a cluster scheduler runs).
+    Case(chufa::doe_cli::CaseArgs),
 }
 
 #[derive(Parser)]
@@ -269,6 +278,10 @@ fn main() -> ExitCode {
         }
         Some(Command::Shape(a)) => shape_cmd(a),
         Some(Command::Population(a)) => population_cmd(a),
+        Some(Command::Doe(a)) => chufa::doe_cli::doe(a).map_err(BadInput),
+        Some(Command::Anova(a)) => chufa::doe_cli::anova(a).map_err(BadInput),
+        Some(Command::Rsm(a)) => chufa::doe_cli::rsm(a).map_err(BadInput),
+        Some(Command::Case(a)) => chufa::doe_cli::case(a).map_err(BadInput),
     };
     match result {
         Ok(code) => code,
