@@ -2700,3 +2700,76 @@ mod tests {
         assert!((critical_t(9, 0.05).unwrap() - 2.262157).abs() < 1e-4);
     }
 }
+
+// ------------------------------------------------------------------------------------------------
+// Cached cases for other commands (validate)
+// ------------------------------------------------------------------------------------------------
+
+/// One simulation run through a campaign store: the same case files, hashes and results as a
+/// campaign's, so a finished case is never run twice by any command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpec {
+    /// Rig name.
+    pub rig: String,
+    /// Variety key.
+    pub variety: String,
+    /// Spheres per seed.
+    pub spheres: usize,
+    /// `fast` or `paper`.
+    pub profile: String,
+    /// Run seed.
+    pub seed: u64,
+    /// `KEY=VALUE` settings.
+    pub set: Vec<String>,
+}
+
+/// Run `specs` through the store at `store` (cached; `jobs` at a time) and return each one's
+/// result (the JSON `chufa run --json` prints), `None` for a case that failed (its message went
+/// to stderr). A case refused as bad input stops everything with its message.
+pub fn run_cases(store: &Path, specs: &[CaseSpec], jobs: usize) -> Result<Vec<Option<Value>>, String> {
+    let cases_dir = store.join("cases");
+    let results_dir = store.join("results");
+    for d in [&cases_dir, &results_dir] {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let mut hashes = Vec::with_capacity(specs.len());
+    let mut labels: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+    for s in specs {
+        let mut set = s.set.clone();
+        set.sort();
+        let case = Case {
+            rig: s.rig.clone(),
+            variety: s.variety.clone(),
+            spheres: s.spheres,
+            profile: s.profile.clone(),
+            seed: s.seed,
+            set,
+        };
+        let hash = case.hash();
+        let path = cases_dir.join(format!("{hash}.json"));
+        if !path.exists() {
+            crate::files::write_atomic(&path, case.canonical().as_bytes())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        hashes.push(hash);
+    }
+    let mut pending: Vec<&str> = Vec::new();
+    for (i, h) in hashes.iter().enumerate() {
+        if !result_path(&results_dir, h).exists() && !pending.contains(&h.as_str()) {
+            pending.push(h);
+            labels.insert(h, (i + 1, specs[i].seed as usize));
+        }
+    }
+    let done = hashes.len() - pending.len();
+    let report = execute_cases(&pending, &cases_dir, jobs.max(1), &labels, done, hashes.len())?;
+    if let Some(f) = report.refused {
+        return Err(format!("case {} was refused: {}", f.hash, f.stderr));
+    }
+    if report.interrupted {
+        return Err("interrupted".into());
+    }
+    Ok(hashes
+        .iter()
+        .map(|h| read_result(&results_dir, h).ok())
+        .collect())
+}

@@ -15,6 +15,7 @@ pub mod params;
 pub mod progress;
 pub mod seeds_cli;
 pub mod storage;
+pub mod validate;
 
 pub use execute::{Outcome, RunError, execute, execute_from};
 pub use storage::{Capacity, HeapStorage};

@@ -66,6 +66,8 @@ enum Command {
     Rsm(chufa::doe_cli::RsmArgs),
     /// Run one campaign case file (what a cluster scheduler runs).
     Case(chufa::doe_cli::CaseArgs),
+    /// Regenerate docs/validation.md: rigs against their inputs, EDEM (Table 10) and Table 6.
+    Validate(chufa::validate::ValidateArgs),
 }
 
 #[derive(Parser)]
@@ -282,6 +284,7 @@ fn main() -> ExitCode {
         Some(Command::Anova(a)) => chufa::doe_cli::anova(a).map_err(BadInput),
         Some(Command::Rsm(a)) => chufa::doe_cli::rsm(a).map_err(BadInput),
         Some(Command::Case(a)) => chufa::doe_cli::case(a).map_err(BadInput),
+        Some(Command::Validate(a)) => chufa::validate::validate(a).map_err(BadInput),
     };
     match result {
         Ok(code) => code,
@@ -377,7 +380,7 @@ const FREE_FALL: &[Spec] = &[
         key: "seed.poisson_ratio",
         unit: "1",
         default: "measured",
-        kind: number(-1.0, true, 0.5, true),
+        kind: number(-1.0, true, 0.5, false),
         doc: "seed Poisson ratio (measured: 0.4, assumed by the paper)",
     },
 ];
@@ -445,7 +448,7 @@ const BULK_MATERIALS: &[Spec] = &[
         key: "seed.poisson_ratio",
         unit: "1",
         default: "measured",
-        kind: number(-1.0, true, 0.5, true),
+        kind: number(-1.0, true, 0.5, false),
         doc: "seed Poisson ratio (calibrated: 0.4; Table 7 factor A)",
     },
     Spec {

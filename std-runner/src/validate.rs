@@ -1,0 +1,447 @@
+//! `chufa validate`: regenerate `docs/validation.md` and its plots from simulations run through a
+//! campaign store (cached: a second call reruns nothing).
+//!
+//! Sections, as the rigs issue asks:
+//! 1. the single-seed rigs recover the pair values they were given (Tables 4 and 5);
+//! 2. the paper's Table 10, EDEM's steepest-ascent path of direct shear (Jinong 1, 9 spheres,
+//!    200 kPa, the other parameters at Table 7's 0-level), three seeds per point, with the ratio
+//!    to EDEM, and the same path in a frictionless box (evidence for why they differ);
+//! 3. Table 6: each variety with its calibrated parameters at 50–200 kPa, the fitted cohesion and
+//!    friction angle beside the measured ones, and the miss at each stress;
+//! 4. with `--bulk`, `pile` and `bulk-density` for the nine variety × sphere-count models.
+
+use crate::doe_cli::{CaseSpec, run_cases};
+use chufa_seeds::{Surface, Variety};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// `chufa validate`.
+#[derive(clap::Args)]
+pub struct ValidateArgs {
+    /// Campaign store holding every case (reused across calls).
+    #[arg(long, default_value = "target/validation-store")]
+    pub store: PathBuf,
+    /// The report to write; plots go next to it, in `validation/`.
+    #[arg(long, default_value = "docs/validation.md")]
+    pub out: PathBuf,
+    /// Cases at a time.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Seeds per point.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// CI size: the equivalent sphere instead of 9-sphere seeds and 8 mm of shear.
+    #[arg(long)]
+    pub quick: bool,
+    /// Also run the pile and bulk-density tests for the nine variety × sphere-count models
+    /// (about 15 min per full-size 9-sphere pile on one core).
+    #[arg(long)]
+    pub bulk: bool,
+}
+
+/// Mean and sample standard deviation.
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    if x.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = x.iter().sum::<f64>() / n;
+    let v = if x.len() > 1 {
+        x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, v.sqrt())
+}
+
+fn output(r: &Option<Value>, key: &str) -> Option<f64> {
+    r.as_ref()?["outputs"][key].as_f64()
+}
+
+/// EDEM's Table 10: seed–seed μs and maximum shear strength, kPa.
+pub const TABLE10: [(f64, f64); 5] = [
+    (0.15, 50.73),
+    (0.25, 62.54),
+    (0.35, 95.80),
+    (0.45, 108.67),
+    (0.55, 122.88),
+];
+
+/// Table 7's 0-level for the factors Table 10 holds fixed, as `--set` strings.
+const ZERO_LEVEL: [&str; 7] = [
+    "seed_box.static_friction=0.4",
+    "seed_box.rolling_friction=0.05",
+    "seed_box.restitution=0.5",
+    "seed_seed.restitution=0.45",
+    "seed_seed.rolling_friction=0.05",
+    "seed.shear_modulus_pa=165e6",
+    "seed.poisson_ratio=0.4",
+];
+
+/// One series of an x–y plot: name, colour, points (x, y, sd of y).
+type Series<'a> = (&'a str, &'a str, Vec<(f64, f64, f64)>);
+
+/// A small x–y plot with error bars, as SVG.
+fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
+    let (w, h, l, r, t, b) = (560.0, 360.0, 60.0, 150.0, 30.0, 45.0);
+    let pts = series.iter().flat_map(|s| s.2.iter());
+    let (mut x0, mut x1, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for &(x, y, sd) in pts {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y1 = y1.max(y + sd.max(0.0));
+        }
+    }
+    if !(x1 > x0) {
+        x1 = x0 + 1.0;
+    }
+    let pad = 0.05 * (x1 - x0);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, 0.0, 1.1 * y1.max(1e-9));
+    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{l}\" y=\"18\" font-size=\"13\">{title}</text>\n"
+    );
+    let _ = writeln!(
+        s,
+        "<rect x=\"{l}\" y=\"{t}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
+        w - l - r,
+        h - t - b
+    );
+    for k in 0..=4 {
+        let yv = y0 + (y1 - y0) * k as f64 / 4.0;
+        let xv = x0 + (x1 - x0) * k as f64 / 4.0;
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{yv:.3}</text><text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{xv:.3}</text>",
+            l - 4.0,
+            py(yv) + 4.0,
+            px(xv),
+            h - b + 14.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{x_label}</text><text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">{y_label}</text>",
+        0.5 * (l + w - r),
+        h - 8.0,
+        0.5 * (t + h - b),
+        0.5 * (t + h - b)
+    );
+    for (k, (name, colour, points)) in series.iter().enumerate() {
+        let mut path = String::new();
+        for &(x, y, sd) in points {
+            if !(x.is_finite() && y.is_finite()) {
+                continue;
+            }
+            let _ = write!(
+                path,
+                "{}{:.1},{:.1} ",
+                if path.is_empty() { "M" } else { "L" },
+                px(x),
+                py(y)
+            );
+            let _ = writeln!(
+                s,
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{colour}\"/>",
+                px(x),
+                py(y)
+            );
+            if sd > 0.0 {
+                let _ = writeln!(
+                    s,
+                    "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{colour}\"/>",
+                    px(x),
+                    py(y - sd),
+                    px(x),
+                    py(y + sd)
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "<path d=\"{path}\" fill=\"none\" stroke=\"{colour}\"/>\n<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>",
+            w - r + 8.0,
+            t + 14.0 + 16.0 * k as f64
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+struct Ctx<'a> {
+    a: &'a ValidateArgs,
+    spheres: usize,
+    shear: Vec<String>,
+}
+
+impl Ctx<'_> {
+    fn case(&self, rig: &str, v: &str, spheres: usize, seed: u64, set: &[String]) -> CaseSpec {
+        CaseSpec {
+            rig: rig.into(),
+            variety: v.into(),
+            spheres,
+            profile: "fast".into(),
+            seed,
+            set: set.to_vec(),
+        }
+    }
+
+    fn run(&self, specs: &[CaseSpec]) -> Result<Vec<Option<Value>>, String> {
+        run_cases(&self.a.store, specs, self.a.jobs)
+    }
+}
+
+fn inputs_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
+    let mut specs = Vec::new();
+    let mut rows = Vec::new();
+    for v in chufa_seeds::BUILTIN {
+        for plate in [Surface::Steel, Surface::Pmma, Surface::Copper] {
+            specs.push(c.case(
+                "free-fall",
+                v.key(),
+                1,
+                1,
+                &[format!("plate={}", plate.key())],
+            ));
+            rows.push((v, "free-fall", plate.key(), "restitution", v.surface_restitution(plate), 0.02));
+        }
+        specs.push(c.case("pendulum", v.key(), 1, 1, &[]));
+        rows.push((v, "pendulum", "seed", "restitution", v.seed_restitution(), 0.02));
+        for plate in [Surface::Steel, Surface::Pmma] {
+            let mu = v.surface_friction(plate);
+            let start = (mu.atan().to_degrees() - 3.0).max(0.0);
+            specs.push(c.case(
+                "incline",
+                v.key(),
+                1,
+                1,
+                &[format!("plate={}", plate.key()), format!("start_angle_deg={start:.2}")],
+            ));
+            rows.push((v, "incline", plate.key(), "friction_coefficient", mu, 0.03));
+        }
+    }
+    let results = c.run(&specs)?;
+    md.push_str("## 1. The single-seed rigs measure what the model was given\n\n");
+    md.push_str("Each rig simulates its experiment with the variety's measured pair values (Tables 4 and 5) and measures them back as the paper's experiment would (eq. 6, 7, 8); the bounds are the rigs issue's: 2 % for restitution, 3 % for friction.\n\n");
+    md.push_str("| variety | rig | partner | quantity | model input | measured | error | within bound |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for ((v, rig, partner, key, input, bound), r) in rows.iter().zip(&results) {
+        let got = output(r, key).unwrap_or(f64::NAN);
+        let err = (got - input) / input;
+        let _ = writeln!(
+            md,
+            "| {} | {rig} | {partner} | {key} | {input:.3} | {got:.4} | {:+.2} % | {} |",
+            v.name(),
+            100.0 * err,
+            if err.abs() <= *bound { "yes" } else { "**no**" }
+        );
+    }
+    md.push('\n');
+    Ok(())
+}
+
+fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), String> {
+    let measured = chufa_seeds::Jinong1
+        .shear_test()
+        .map_or(f64::NAN, |t| t.max_shear_strength_kpa);
+    let mut curves: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut table = String::new();
+    for (label, box_friction) in [("PMMA box, μ 0.4 (Table 7 0-level)", None), ("frictionless box", Some("seed_box.static_friction=0"))] {
+        // The frictionless box only at the ends of the path: evidence, not a second table.
+        let path: Vec<(f64, f64)> = match box_friction {
+            None => TABLE10.to_vec(),
+            Some(_) => vec![TABLE10[0], TABLE10[4]],
+        };
+        let mut specs = Vec::new();
+        for &(mu, _) in &path {
+            for seed in 1..=c.a.seeds {
+                let mut set: Vec<String> = vec![format!("seed_seed.static_friction={mu}")];
+                set.extend(ZERO_LEVEL.iter().map(|s| s.to_string()));
+                if let Some(f) = box_friction {
+                    set.retain(|s| !s.starts_with("seed_box.static_friction="));
+                    set.push(f.to_string());
+                }
+                set.extend(c.shear.iter().cloned());
+                specs.push(c.case("direct-shear", "jinong1", c.spheres, seed, &set));
+            }
+        }
+        let results = c.run(&specs)?;
+        let mut points = Vec::new();
+        let _ = writeln!(
+            table,
+            "\n**{label}**\n\n| μs | chufa max shear stress, kPa (mean ± sd of {} seeds) | EDEM (Table 10) | chufa / EDEM | error against the measured {measured} kPa | residual stress, kPa |\n| --- | --- | --- | --- | --- | --- |",
+            c.a.seeds
+        );
+        for (k, (mu, edem)) in path.iter().enumerate() {
+            let chunk = &results[k * c.a.seeds as usize..(k + 1) * c.a.seeds as usize];
+            let peaks: Vec<f64> = chunk.iter().filter_map(|r| output(r, "max_shear_stress_kpa")).collect();
+            let residual: Vec<f64> = chunk.iter().filter_map(|r| output(r, "residual_shear_stress_kpa")).collect();
+            let (m, sd) = mean_sd(&peaks);
+            let (mr, sdr) = mean_sd(&residual);
+            points.push((*mu, m, sd));
+            let _ = writeln!(
+                table,
+                "| {mu} | {m:.1} ± {sd:.1} | {edem} | {:.2} | {:+.1} % | {} |",
+                m / edem,
+                100.0 * (m - measured) / measured,
+                if residual.is_empty() { "—".to_string() } else { format!("{mr:.1} ± {sdr:.1}") }
+            );
+        }
+        curves.push((label.to_string(), points));
+    }
+    let edem: Vec<(f64, f64, f64)> = TABLE10.iter().map(|&(m, t)| (m, t, 0.0)).collect();
+    let meas: Vec<(f64, f64, f64)> = TABLE10.iter().map(|&(m, _)| (m, measured, 0.0)).collect();
+    let svg = xy_svg(
+        "Direct shear, Jinong 1, 200 kPa: chufa against EDEM (Table 10)",
+        "seed-seed static friction",
+        "max shear stress, kPa",
+        &[
+            ("chufa, PMMA box", "#1f77b4", curves[0].1.clone()),
+            ("chufa, frictionless box", "#2ca02c", curves[1].1.clone()),
+            ("EDEM (Table 10)", "#d62728", edem),
+            ("measured (Table 6)", "#7f7f7f", meas),
+        ],
+    );
+    crate::files::write_atomic(&plots.join("table10.svg"), svg.as_bytes())
+        .map_err(|e| format!("writing table10.svg: {e}"))?;
+    md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
+    let _ = writeln!(
+        md,
+        "Jinong 1, {}, 200 kPa, fast profile, the other parameters at Table 7's 0-level (ν 0.4, G 165 MPa, seed–PMMA μs 0.4, μr 0.05 both, e 0.45 seed–seed and 0.5 seed–PMMA). The target of the issue is agreement within 15 % and the same monotone trend.\n\n![Table 10](validation/table10.svg)\n{table}",
+        if c.spheres == 1 { "equivalent spheres (--quick)".to_string() } else { format!("{}-sphere seeds", c.spheres) }
+    );
+    Ok(())
+}
+
+fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), String> {
+    let stresses = [50.0, 100.0, 150.0, 200.0];
+    md.push_str("## 3. Table 6: the yield loci of the three varieties\n\n");
+    md.push_str("Each variety with its calibrated parameters (Table 11: μs 0.55, 0.35, 0.35; the box PMMA at Table 11's 0.34), 9-sphere seeds unless `--quick`, sheared at 50–200 kPa; Mohr–Coulomb fitted to the mean peak at each stress. The measurement's cohesion (6.9–14.5 kPa) is what a cohesionless model cannot produce; the miss at each stress says where the model fails.\n\n");
+    md.push_str("| variety | σ, kPa | chufa τmax, kPa | measured line c + σ tan φ, kPa | miss |\n| --- | --- | --- | --- | --- |\n");
+    let mut fits = String::new();
+    let mut series_data: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
+    for v in chufa_seeds::BUILTIN {
+        let Some(test) = v.shear_test() else { continue };
+        let mut specs = Vec::new();
+        for s in stresses {
+            for seed in 1..=c.a.seeds {
+                let mut set = vec![format!("normal_stress_kpa={s}")];
+                set.extend(c.shear.iter().cloned());
+                let spheres = if c.spheres == 1 { 1 } else { 9 };
+                specs.push(c.case("direct-shear", v.key(), spheres, seed, &set));
+            }
+        }
+        let results = c.run(&specs)?;
+        let mut points = Vec::new();
+        for (k, s) in stresses.iter().enumerate() {
+            let chunk = &results[k * c.a.seeds as usize..(k + 1) * c.a.seeds as usize];
+            let peaks: Vec<f64> = chunk.iter().filter_map(|r| output(r, "max_shear_stress_kpa")).collect();
+            let (m, sd) = mean_sd(&peaks);
+            let want = test.strength_at_kpa(*s);
+            let _ = writeln!(md, "| {} | {s} | {m:.1} ± {sd:.1} | {want:.1} | {:+.1} kPa ({:+.0} %) |", v.name(), m - want, 100.0 * (m - want) / want);
+            points.push((*s, m, sd));
+        }
+        let fit = chufa_rigs::direct_shear::mohr_coulomb(&points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>());
+        if let Some((coh, phi, r2)) = fit {
+            let _ = writeln!(
+                fits,
+                "| {} | {coh:.1} | {:.2} | {phi:.1} | {:.2} | {r2:.3} |",
+                v.name(),
+                test.cohesion_kpa,
+                test.internal_friction_angle_deg
+            );
+        }
+        series_data.push((v.name().to_string(), points));
+    }
+    md.push_str("\n| variety | chufa cohesion, kPa | measured | chufa friction angle, ° | measured | R² |\n| --- | --- | --- | --- | --- | --- |\n");
+    md.push_str(&fits);
+    let colours = ["#1f77b4", "#ff7f0e", "#2ca02c"];
+    let mut series: Vec<Series<'_>> = Vec::new();
+    let mut measured_lines = Vec::new();
+    for (k, v) in chufa_seeds::BUILTIN.iter().enumerate() {
+        if let Some(t) = v.shear_test() {
+            measured_lines.push(stresses.iter().map(|&s| (s, t.strength_at_kpa(s), 0.0)).collect::<Vec<_>>());
+        } else {
+            measured_lines.push(Vec::new());
+        }
+        let _ = k;
+    }
+    let names: Vec<String> = series_data.iter().map(|(n, _)| format!("chufa {n}")).collect();
+    let mnames: Vec<String> = series_data.iter().map(|(n, _)| format!("measured {n}")).collect();
+    for (k, (_, pts)) in series_data.iter().enumerate() {
+        series.push((names[k].as_str(), colours[k % 3], pts.clone()));
+        series.push((mnames[k].as_str(), "#7f7f7f", measured_lines[k].clone()));
+    }
+    let svg = xy_svg("Yield loci: chufa (calibrated) against Table 6", "normal stress, kPa", "max shear stress, kPa", &series);
+    crate::files::write_atomic(&plots.join("table6.svg"), svg.as_bytes())
+        .map_err(|e| format!("writing table6.svg: {e}"))?;
+    md.push_str("\n![Table 6](validation/table6.svg)\n\n");
+    Ok(())
+}
+
+fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
+    md.push_str("## 4. Piling and bulk density against the sphere count (Figures 22 and 24)\n\n");
+    if !c.a.bulk {
+        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile (about 2,000 seeds, 18,000 spheres, 1M steps) takes about 15 minutes on one core of this machine, the 27 pile runs about 7 hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
+        return Ok(());
+    }
+    md.push_str("| variety | spheres | angle of repose, ° | bulk density, kg/m³ |\n| --- | --- | --- | --- |\n");
+    for v in chufa_seeds::BUILTIN {
+        for &n in v.paper_sphere_counts() {
+            let mut specs = Vec::new();
+            for seed in 1..=c.a.seeds {
+                specs.push(c.case("pile", v.key(), n, seed, &[]));
+                specs.push(c.case("bulk-density", v.key(), n, seed, &[]));
+            }
+            let r = c.run(&specs)?;
+            let angles: Vec<f64> = r.iter().step_by(2).filter_map(|r| output(r, "angle_of_repose_deg")).collect();
+            let dens: Vec<f64> = r.iter().skip(1).step_by(2).filter_map(|r| output(r, "bulk_density_kg_m3")).collect();
+            let (a, asd) = mean_sd(&angles);
+            let (d, dsd) = mean_sd(&dens);
+            let _ = writeln!(md, "| {} | {n} | {a:.1} ± {asd:.1} | {d:.0} ± {dsd:.0} |", v.name());
+        }
+    }
+    md.push('\n');
+    Ok(())
+}
+
+/// Run `chufa validate`.
+pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
+    let plots = a
+        .out
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join("validation");
+    std::fs::create_dir_all(&plots).map_err(|e| format!("{}: {e}", plots.display()))?;
+    let c = Ctx {
+        a: &a,
+        spheres: if a.quick { 1 } else { 9 },
+        shear: if a.quick {
+            vec!["shear_displacement_mm=8".to_string()]
+        } else {
+            Vec::new()
+        },
+    };
+    let started = std::time::Instant::now();
+    let mut md = String::from("# Validation report\n\nRegenerated by `chufa validate");
+    if a.quick {
+        md.push_str(" --quick");
+    }
+    md.push_str("` (cases cached in its store; a second call reruns nothing). Every number below is a simulation of this release; the paper's numbers are quoted with their table.\n\n");
+    inputs_section(&c, &mut md)?;
+    table10_section(&c, &mut md, &plots)?;
+    table6_section(&c, &mut md, &plots)?;
+    bulk_section(&c, &mut md)?;
+    let _ = writeln!(
+        md,
+        "---\nThis call took {:.0} s of wall time (cached cases cost nothing).",
+        started.elapsed().as_secs_f64()
+    );
+    crate::files::write_atomic(&a.out, md.as_bytes())
+        .map_err(|e| format!("{}: {e}", a.out.display()))?;
+    println!("wrote {} and {}/", a.out.display(), plots.display());
+    Ok(ExitCode::SUCCESS)
+}
