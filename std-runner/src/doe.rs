@@ -1212,7 +1212,7 @@ fn upper_tail(dist: &FisherSnedecor, f: f64) -> f64 {
 
 /// The `level` quantile of an F distribution by bisection on its CDF (robust and plenty fast
 /// for a handful of calls).
-fn f_critical(dist: &FisherSnedecor, level: f64) -> f64 {
+pub fn f_critical(dist: &FisherSnedecor, level: f64) -> f64 {
     let mut high = 1.0;
     while dist.cdf(high) < level && high < 1e12 {
         high *= 2.0;

@@ -32,7 +32,7 @@ use crate::files::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
-use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+use statrs::distribution::FisherSnedecor;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
@@ -1246,21 +1246,7 @@ fn critical_t(df: usize, alpha: f64) -> Result<f64, String> {
     let dist = FisherSnedecor::new(1.0, df as f64).map_err(|_| {
         format!("the F distribution with (1, {df}) degrees of freedom is undefined")
     })?;
-    let level = 1.0 - alpha;
-    let mut high = 1.0;
-    while dist.cdf(high) < level && high < 1e12 {
-        high *= 2.0;
-    }
-    let mut low = 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (low + high);
-        if dist.cdf(mid) < level {
-            low = mid;
-        } else {
-            high = mid;
-        }
-    }
-    Ok((0.5 * (low + high)).sqrt())
+    Ok(crate::doe::f_critical(&dist, 1.0 - alpha).sqrt())
 }
 
 fn xml_escape(text: &str) -> String {
@@ -1904,29 +1890,11 @@ fn check_value(p: &RigParam, text: &str) -> Result<(), String> {
     }
 }
 
-/// Levenshtein distance, for "closest".
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut previous = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let current = row[j + 1];
-            row[j + 1] = (row[j + 1] + 1)
-                .min(row[j] + 1)
-                .min(previous + usize::from(ca != cb));
-            previous = current;
-        }
-    }
-    row[b.len()]
-}
-
 /// The three valid names closest to `name`.
 fn closest(name: &str, valid: &[String]) -> String {
     let mut ranked: Vec<(usize, &str)> = valid
         .iter()
-        .map(|v| (edit_distance(name, v), v.as_str()))
+        .map(|v| (crate::params::distance(name, v), v.as_str()))
         .collect();
     ranked.sort();
     ranked
@@ -2680,7 +2648,7 @@ mod tests {
         .map(|s| s.to_string())
         .collect();
         assert!(closest("seed_plate.restitutoin", &keys).starts_with("seed_plate.restitution"));
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(crate::params::distance("kitten", "sitting"), 3);
     }
 
     #[test]
@@ -2726,7 +2694,11 @@ pub struct CaseSpec {
 /// Run `specs` through the store at `store` (cached; `jobs` at a time) and return each one's
 /// result (the JSON `chufa run --json` prints), `None` for a case that failed (its message went
 /// to stderr). A case refused as bad input stops everything with its message.
-pub fn run_cases(store: &Path, specs: &[CaseSpec], jobs: usize) -> Result<Vec<Option<Value>>, String> {
+pub fn run_cases(
+    store: &Path,
+    specs: &[CaseSpec],
+    jobs: usize,
+) -> Result<Vec<Option<Value>>, String> {
     let cases_dir = store.join("cases");
     let results_dir = store.join("results");
     for d in [&cases_dir, &results_dir] {
@@ -2761,7 +2733,14 @@ pub fn run_cases(store: &Path, specs: &[CaseSpec], jobs: usize) -> Result<Vec<Op
         }
     }
     let done = hashes.len() - pending.len();
-    let report = execute_cases(&pending, &cases_dir, jobs.max(1), &labels, done, hashes.len())?;
+    let report = execute_cases(
+        &pending,
+        &cases_dir,
+        jobs.max(1),
+        &labels,
+        done,
+        hashes.len(),
+    )?;
     if let Some(f) = report.refused {
         return Err(format!("case {} was refused: {}", f.hash, f.stderr));
     }

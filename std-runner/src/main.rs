@@ -546,14 +546,26 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         kind: number(0.0, true, f64::INFINITY, false),
         doc: "mass of seeds poured in (auto: 45 % of the box volume in solid seed)",
     },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
-    },
+    BULK_DT,
 ];
+
+/// The scraper of the open-box rigs.
+const SCRAPER_SPEED: Spec = Spec {
+    key: "scraper_speed_m_s",
+    unit: "m/s",
+    default: "0.5",
+    kind: number(0.0, true, 20.0, false),
+    doc: "speed of the levelling scraper (Section 6.2: 0.5 m/s; the pile's is not given, the same)",
+};
+
+/// The time step of the bulk rigs.
+const BULK_DT: Spec = Spec {
+    key: "dt_s",
+    unit: "s",
+    default: "auto",
+    kind: number(0.0, true, 1e-3, false),
+    doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
+};
 
 /// The piling test's own parameters.
 const PILE_OWN: &[Spec] = &[
@@ -571,13 +583,7 @@ const PILE_OWN: &[Spec] = &[
         kind: number(0.0, true, 2.0, false),
         doc: "seed volume poured, as a fraction of the box volume (a little above the poured packing, so the scraper levels a full box)",
     },
-    Spec {
-        key: "scraper_speed_m_s",
-        unit: "m/s",
-        default: "0.5",
-        kind: number(0.0, true, 20.0, false),
-        doc: "speed of the levelling scraper (the paper gives it for the bulk density test)",
-    },
+    SCRAPER_SPEED,
     Spec {
         key: "baffle_speed_m_s",
         unit: "m/s",
@@ -585,13 +591,7 @@ const PILE_OWN: &[Spec] = &[
         kind: number(0.0, true, 20.0, false),
         doc: "speed at which the right baffle is pulled up (Section 6.1: 1 m/s)",
     },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
-    },
+    BULK_DT,
 ];
 
 /// The bulk density test's own parameters.
@@ -617,20 +617,8 @@ const BULK_OWN: &[Spec] = &[
         kind: number(0.0, true, 2.0, false),
         doc: "seed volume poured, as a fraction of the box volume (enough for a heap above the box)",
     },
-    Spec {
-        key: "scraper_speed_m_s",
-        unit: "m/s",
-        default: "0.5",
-        kind: number(0.0, true, 20.0, false),
-        doc: "speed of the scraper (Section 6.2: 0.5 m/s)",
-    },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
-    },
+    SCRAPER_SPEED,
+    BULK_DT,
 ];
 
 /// Rigs `chufa run` knows, with their parameter tables (concatenated).

@@ -132,8 +132,8 @@ impl Spec {
 /// Defaults that leave the value to the rig (the variety's measured data, the profile's time step).
 pub const KEYWORDS: [&str; 2] = ["measured", "auto"];
 
-/// Edit distance, for "did you mean".
-fn distance(a: &str, b: &str) -> usize {
+/// Edit distance (Levenshtein), for "did you mean".
+pub fn distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {

@@ -80,8 +80,11 @@ const ZERO_LEVEL: [&str; 7] = [
     "seed.poisson_ratio=0.4",
 ];
 
+/// Points of a plot: (x, y, sd of y).
+type Points = Vec<(f64, f64, f64)>;
+
 /// One series of an x–y plot: name, colour, points (x, y, sd of y).
-type Series<'a> = (&'a str, &'a str, Vec<(f64, f64, f64)>);
+type Series<'a> = (&'a str, &'a str, Points);
 
 /// A small x–y plot with error bars, as SVG.
 fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
@@ -95,7 +98,7 @@ fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> S
             y1 = y1.max(y + sd.max(0.0));
         }
     }
-    if !(x1 > x0) {
+    if x1.is_nan() || x1 <= x0 {
         x1 = x0 + 1.0;
     }
     let pad = 0.05 * (x1 - x0);
@@ -207,10 +210,24 @@ fn inputs_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 1,
                 &[format!("plate={}", plate.key())],
             ));
-            rows.push((v, "free-fall", plate.key(), "restitution", v.surface_restitution(plate), 0.02));
+            rows.push((
+                v,
+                "free-fall",
+                plate.key(),
+                "restitution",
+                v.surface_restitution(plate),
+                0.02,
+            ));
         }
         specs.push(c.case("pendulum", v.key(), 1, 1, &[]));
-        rows.push((v, "pendulum", "seed", "restitution", v.seed_restitution(), 0.02));
+        rows.push((
+            v,
+            "pendulum",
+            "seed",
+            "restitution",
+            v.seed_restitution(),
+            0.02,
+        ));
         for plate in [Surface::Steel, Surface::Pmma] {
             let mu = v.surface_friction(plate);
             let start = (mu.atan().to_degrees() - 3.0).max(0.0);
@@ -219,7 +236,10 @@ fn inputs_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 v.key(),
                 1,
                 1,
-                &[format!("plate={}", plate.key()), format!("start_angle_deg={start:.2}")],
+                &[
+                    format!("plate={}", plate.key()),
+                    format!("start_angle_deg={start:.2}"),
+                ],
             ));
             rows.push((v, "incline", plate.key(), "friction_coefficient", mu, 0.03));
         }
@@ -247,9 +267,12 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let measured = chufa_seeds::Jinong1
         .shear_test()
         .map_or(f64::NAN, |t| t.max_shear_strength_kpa);
-    let mut curves: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut curves: Vec<(String, Points)> = Vec::new();
     let mut table = String::new();
-    for (label, box_friction) in [("PMMA box, μ 0.4 (Table 7 0-level)", None), ("frictionless box", Some("seed_box.static_friction=0"))] {
+    for (label, box_friction) in [
+        ("PMMA box, μ 0.4 (Table 7 0-level)", None),
+        ("frictionless box", Some("seed_box.static_friction=0")),
+    ] {
         // The frictionless box only at the ends of the path: evidence, not a second table.
         let path: Vec<(f64, f64)> = match box_friction {
             None => TABLE10.to_vec(),
@@ -277,8 +300,14 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         );
         for (k, (mu, edem)) in path.iter().enumerate() {
             let chunk = &results[k * c.a.seeds as usize..(k + 1) * c.a.seeds as usize];
-            let peaks: Vec<f64> = chunk.iter().filter_map(|r| output(r, "max_shear_stress_kpa")).collect();
-            let residual: Vec<f64> = chunk.iter().filter_map(|r| output(r, "residual_shear_stress_kpa")).collect();
+            let peaks: Vec<f64> = chunk
+                .iter()
+                .filter_map(|r| output(r, "max_shear_stress_kpa"))
+                .collect();
+            let residual: Vec<f64> = chunk
+                .iter()
+                .filter_map(|r| output(r, "residual_shear_stress_kpa"))
+                .collect();
             let (m, sd) = mean_sd(&peaks);
             let (mr, sdr) = mean_sd(&residual);
             points.push((*mu, m, sd));
@@ -287,7 +316,11 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
                 "| {mu} | {m:.1} ± {sd:.1} | {edem} | {:.2} | {:+.1} % | {} |",
                 m / edem,
                 100.0 * (m - measured) / measured,
-                if residual.is_empty() { "—".to_string() } else { format!("{mr:.1} ± {sdr:.1}") }
+                if residual.is_empty() {
+                    "—".to_string()
+                } else {
+                    format!("{mr:.1} ± {sdr:.1}")
+                }
             );
         }
         curves.push((label.to_string(), points));
@@ -311,7 +344,11 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let _ = writeln!(
         md,
         "Jinong 1, {}, 200 kPa, fast profile, the other parameters at Table 7's 0-level (ν 0.4, G 165 MPa, seed–PMMA μs 0.4, μr 0.05 both, e 0.45 seed–seed and 0.5 seed–PMMA). The target of the issue is agreement within 15 % and the same monotone trend.\n\n![Table 10](validation/table10.svg)\n{table}",
-        if c.spheres == 1 { "equivalent spheres (--quick)".to_string() } else { format!("{}-sphere seeds", c.spheres) }
+        if c.spheres == 1 {
+            "equivalent spheres (--quick)".to_string()
+        } else {
+            format!("{}-sphere seeds", c.spheres)
+        }
     );
     Ok(())
 }
@@ -322,7 +359,7 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
     md.push_str("Each variety with its calibrated parameters (Table 11: μs 0.55, 0.35, 0.35; the box PMMA at Table 11's 0.34), 9-sphere seeds unless `--quick`, sheared at 50–200 kPa; Mohr–Coulomb fitted to the mean peak at each stress. The measurement's cohesion (6.9–14.5 kPa) is what a cohesionless model cannot produce; the miss at each stress says where the model fails.\n\n");
     md.push_str("| variety | σ, kPa | chufa τmax, kPa | measured line c + σ tan φ, kPa | miss |\n| --- | --- | --- | --- | --- |\n");
     let mut fits = String::new();
-    let mut series_data: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut series_data: Vec<(String, Points)> = Vec::new();
     for v in chufa_seeds::BUILTIN {
         let Some(test) = v.shear_test() else { continue };
         let mut specs = Vec::new();
@@ -338,13 +375,24 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
         let mut points = Vec::new();
         for (k, s) in stresses.iter().enumerate() {
             let chunk = &results[k * c.a.seeds as usize..(k + 1) * c.a.seeds as usize];
-            let peaks: Vec<f64> = chunk.iter().filter_map(|r| output(r, "max_shear_stress_kpa")).collect();
+            let peaks: Vec<f64> = chunk
+                .iter()
+                .filter_map(|r| output(r, "max_shear_stress_kpa"))
+                .collect();
             let (m, sd) = mean_sd(&peaks);
             let want = test.strength_at_kpa(*s);
-            let _ = writeln!(md, "| {} | {s} | {m:.1} ± {sd:.1} | {want:.1} | {:+.1} kPa ({:+.0} %) |", v.name(), m - want, 100.0 * (m - want) / want);
+            let _ = writeln!(
+                md,
+                "| {} | {s} | {m:.1} ± {sd:.1} | {want:.1} | {:+.1} kPa ({:+.0} %) |",
+                v.name(),
+                m - want,
+                100.0 * (m - want) / want
+            );
             points.push((*s, m, sd));
         }
-        let fit = chufa_rigs::direct_shear::mohr_coulomb(&points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>());
+        let fit = chufa_rigs::direct_shear::mohr_coulomb(
+            &points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(),
+        );
         if let Some((coh, phi, r2)) = fit {
             let _ = writeln!(
                 fits,
@@ -363,19 +411,35 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
     let mut measured_lines = Vec::new();
     for (k, v) in chufa_seeds::BUILTIN.iter().enumerate() {
         if let Some(t) = v.shear_test() {
-            measured_lines.push(stresses.iter().map(|&s| (s, t.strength_at_kpa(s), 0.0)).collect::<Vec<_>>());
+            measured_lines.push(
+                stresses
+                    .iter()
+                    .map(|&s| (s, t.strength_at_kpa(s), 0.0))
+                    .collect::<Vec<_>>(),
+            );
         } else {
             measured_lines.push(Vec::new());
         }
         let _ = k;
     }
-    let names: Vec<String> = series_data.iter().map(|(n, _)| format!("chufa {n}")).collect();
-    let mnames: Vec<String> = series_data.iter().map(|(n, _)| format!("measured {n}")).collect();
+    let names: Vec<String> = series_data
+        .iter()
+        .map(|(n, _)| format!("chufa {n}"))
+        .collect();
+    let mnames: Vec<String> = series_data
+        .iter()
+        .map(|(n, _)| format!("measured {n}"))
+        .collect();
     for (k, (_, pts)) in series_data.iter().enumerate() {
         series.push((names[k].as_str(), colours[k % 3], pts.clone()));
         series.push((mnames[k].as_str(), "#7f7f7f", measured_lines[k].clone()));
     }
-    let svg = xy_svg("Yield loci: chufa (calibrated) against Table 6", "normal stress, kPa", "max shear stress, kPa", &series);
+    let svg = xy_svg(
+        "Yield loci: chufa (calibrated) against Table 6",
+        "normal stress, kPa",
+        "max shear stress, kPa",
+        &series,
+    );
     crate::files::write_atomic(&plots.join("table6.svg"), svg.as_bytes())
         .map_err(|e| format!("writing table6.svg: {e}"))?;
     md.push_str("\n![Table 6](validation/table6.svg)\n\n");
@@ -397,11 +461,24 @@ fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 specs.push(c.case("bulk-density", v.key(), n, seed, &[]));
             }
             let r = c.run(&specs)?;
-            let angles: Vec<f64> = r.iter().step_by(2).filter_map(|r| output(r, "angle_of_repose_deg")).collect();
-            let dens: Vec<f64> = r.iter().skip(1).step_by(2).filter_map(|r| output(r, "bulk_density_kg_m3")).collect();
+            let angles: Vec<f64> = r
+                .iter()
+                .step_by(2)
+                .filter_map(|r| output(r, "angle_of_repose_deg"))
+                .collect();
+            let dens: Vec<f64> = r
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .filter_map(|r| output(r, "bulk_density_kg_m3"))
+                .collect();
             let (a, asd) = mean_sd(&angles);
             let (d, dsd) = mean_sd(&dens);
-            let _ = writeln!(md, "| {} | {n} | {a:.1} ± {asd:.1} | {d:.0} ± {dsd:.0} |", v.name());
+            let _ = writeln!(
+                md,
+                "| {} | {n} | {a:.1} ± {asd:.1} | {d:.0} ± {dsd:.0} |",
+                v.name()
+            );
         }
     }
     md.push('\n');

@@ -370,8 +370,8 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             "seed.youngs_modulus_pa = -5000000",
         ),
         (
-            vec!["run", "free-fall", "--set", "seed.poisson_ratio=0.5"],
-            "(-1, 0.5)",
+            vec!["run", "free-fall", "--set", "seed.poisson_ratio=0.6"],
+            "(-1, 0.5]",
         ),
         (
             vec![

@@ -18,8 +18,8 @@ use chufa_core::{
 
 /// Depth of the catch floor below the box bottom, m.
 pub const SINK_DEPTH_M: f64 = 0.05;
-/// Rest criterion (whole-sample kinetic energy as if moving at this speed), m/s.
-pub const REST_SPEED_M_S: f64 = 0.01;
+/// Rest criterion: the one of the direct shear.
+pub use crate::direct_shear::REST_SPEED_M_S;
 /// Shortest time a settling phase lasts, s (so that a momentarily slow sample is not taken for
 /// one at rest).
 pub const MIN_PHASE_S: f64 = 0.1;

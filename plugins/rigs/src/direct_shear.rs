@@ -56,11 +56,14 @@ pub const LOAD_AVERAGE_S: f64 = 0.01;
 /// (the 61.8 mm box is only seven seeds wide) and compact to about 0.5 under load, so 0.45 of
 /// the box volume fills it to about its 20 mm once loaded.
 pub const DEFAULT_SOLID_FRACTION: f64 = 0.45;
-/// Overlap guard of this rig (fraction of the smaller radius). Hertz contacts of the paper's
-/// soft seeds under 200 kPa overlap by about 9 % on average at the smallest spheres, and force
-/// chains carry several times the mean (27 % at five times), so the engine's 20 % would stop
-/// physical runs; 60 % still catches a blow-up, which overshoots by far more within steps.
-pub const OVERLAP_GUARD: f64 = 0.6;
+/// Overlap guard of the bulk rigs (fraction of the smaller radius). Hertz contacts of the
+/// paper's seeds (G = 165 MPa) under 200 kPa overlap by about 9 % on average at the smallest
+/// spheres and force chains carry several times the mean (27 % at five times, 39 % measured);
+/// the Plackett–Burman screen's low level G = 30 MPa multiplies overlaps by 3.1. EDEM runs such
+/// cases without complaint, so the bulk rigs allow up to a full radius, report the largest
+/// overlap (`max_overlap_pct`) so that nobody mistakes it for a small-strain result, and still
+/// stop a blow-up, which overshoots any bound within steps.
+pub const OVERLAP_GUARD: f64 = 1.0;
 
 const BOTTOM: usize = 0;
 const LOWER_RING: usize = 1;
