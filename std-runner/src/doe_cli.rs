@@ -1743,16 +1743,16 @@ fn case_run(path: &Path) -> Result<ExitCode, String> {
 // Rigs, as `chufa rigs RIG --json` describes them
 // ------------------------------------------------------------------------------------------------
 
-struct RigParam {
-    key: String,
+pub(crate) struct RigParam {
+    pub(crate) key: String,
     unit: String,
     default: String,
     valid: String,
 }
 
-struct RigInfo {
-    parameters: Vec<RigParam>,
-    outputs: Vec<String>,
+pub(crate) struct RigInfo {
+    pub(crate) parameters: Vec<RigParam>,
+    pub(crate) outputs: Vec<String>,
 }
 
 impl RigInfo {
@@ -1760,12 +1760,12 @@ impl RigInfo {
         self.parameters.iter().find(|p| p.key == key)
     }
 
-    fn keys(&self) -> Vec<String> {
+    pub(crate) fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
     }
 }
 
-fn rig_info(rig: &str) -> Result<RigInfo, String> {
+pub(crate) fn rig_info(rig: &str) -> Result<RigInfo, String> {
     let exe = chufa_exe()?;
     let out = Command::new(exe)
         .args(["rigs", rig, "--json"])
@@ -1891,7 +1891,7 @@ fn check_value(p: &RigParam, text: &str) -> Result<(), String> {
 }
 
 /// The three valid names closest to `name`.
-fn closest(name: &str, valid: &[String]) -> String {
+pub(crate) fn closest(name: &str, valid: &[String]) -> String {
     let mut ranked: Vec<(usize, &str)> = valid
         .iter()
         .map(|v| (crate::params::distance(name, v), v.as_str()))

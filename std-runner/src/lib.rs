@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod checkpoint;
+pub mod compare;
 pub mod doe;
 pub mod doe_cli;
 pub mod execute;

@@ -68,6 +68,8 @@ enum Command {
     Case(chufa::doe_cli::CaseArgs),
     /// Regenerate docs/validation.md: rigs against their inputs, EDEM (Table 10) and Table 6.
     Validate(chufa::validate::ValidateArgs),
+    /// Hold a model against measurements (CSV): z per row, RMSE, chi2, parity and residual plots.
+    Compare(chufa::compare::CompareArgs),
 }
 
 #[derive(Parser)]
@@ -285,6 +287,7 @@ fn main() -> ExitCode {
         Some(Command::Rsm(a)) => chufa::doe_cli::rsm(a).map_err(BadInput),
         Some(Command::Case(a)) => chufa::doe_cli::case(a).map_err(BadInput),
         Some(Command::Validate(a)) => chufa::validate::validate(a).map_err(BadInput),
+        Some(Command::Compare(a)) => chufa::compare::compare_cmd(a).map_err(BadInput),
     };
     match result {
         Ok(code) => code,

@@ -81,20 +81,21 @@ const ZERO_LEVEL: [&str; 7] = [
 ];
 
 /// Points of a plot: (x, y, sd of y).
-type Points = Vec<(f64, f64, f64)>;
+pub(crate) type Points = Vec<(f64, f64, f64)>;
 
 /// One series of an x–y plot: name, colour, points (x, y, sd of y).
-type Series<'a> = (&'a str, &'a str, Points);
+pub(crate) type Series<'a> = (&'a str, &'a str, Points);
 
 /// A small x–y plot with error bars, as SVG.
-fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
+pub(crate) fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
     let (w, h, l, r, t, b) = (560.0, 360.0, 60.0, 150.0, 30.0, 45.0);
     let pts = series.iter().flat_map(|s| s.2.iter());
-    let (mut x0, mut x1, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64);
     for &(x, y, sd) in pts {
         if x.is_finite() && y.is_finite() {
             x0 = x0.min(x);
             x1 = x1.max(x);
+            y0 = y0.min(y - sd.max(0.0));
             y1 = y1.max(y + sd.max(0.0));
         }
     }
@@ -102,7 +103,7 @@ fn xy_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> S
         x1 = x0 + 1.0;
     }
     let pad = 0.05 * (x1 - x0);
-    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, 0.0, 1.1 * y1.max(1e-9));
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, 1.1 * y0, 1.1 * y1.max(1e-9));
     let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
     let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
     let mut s = format!(

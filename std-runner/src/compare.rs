@@ -1,0 +1,507 @@
+//! `chufa compare`: hold a model against measurements. Every distinct measured condition is
+//! simulated (replicates with different seeds, cached in a campaign store), and each row gets
+//! the measured and predicted mean ± sd, a z-score combining both uncertainties and whether it
+//! fails (|z| > 2); totals are the RMSE in units of each row's sd and χ² per degree of freedom.
+//!
+//! Measurements are a CSV a person keeps in a spreadsheet: columns `rig`, `variety`, `spheres`
+//! (optional), any rig parameter as a condition column, `quantity` (an output key of the rig),
+//! `mean`, `sd`, `n`. A model is a TOML file (see [`Model`]); without one, the paper's calibrated
+//! model of each row's variety (Table 11).
+
+use crate::doe_cli::{CaseSpec, closest, rig_info, run_cases};
+use crate::validate::{Series, xy_svg};
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// `chufa compare`.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The measurements (CSV).
+    pub measurements: PathBuf,
+    /// The model (TOML); default: the paper's calibrated model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write parity.svg and one residual plot per condition into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Campaign store for the simulations (reused across calls).
+    #[arg(long, default_value = "target/compare-store")]
+    pub store: PathBuf,
+    /// Simulations at a time.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+}
+
+/// A model file:
+/// ```toml
+/// spheres = 9          # default: the row's `spheres`, else 9
+/// profile = "fast"     # or "paper"
+/// replicates = 3       # seeds per condition
+/// [parameters]         # any rig parameter, as --set takes it
+/// "seed_seed.static_friction" = 0.55
+/// [effects.cohesion]   # effects the paper's model lacks, with their parameters
+/// seed_seed_j_m3 = 2e6
+/// seed_box_j_m3 = 0
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Spheres per seed.
+    pub spheres: Option<usize>,
+    /// `fast` or `paper`.
+    pub profile: Option<String>,
+    /// Seeds per condition.
+    pub replicates: Option<u64>,
+    /// Rig parameters.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, f64>,
+    /// Enabled effects and their parameters.
+    #[serde(default)]
+    pub effects: Effects,
+}
+
+/// The effects a model can switch on.
+#[derive(Clone, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Effects {
+    /// Linear cohesion (EDEM style), energy densities in J/m³.
+    pub cohesion: Option<Cohesion>,
+}
+
+/// Linear cohesion parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cohesion {
+    /// Seed–seed energy density, J/m³.
+    #[serde(default)]
+    pub seed_seed_j_m3: f64,
+    /// Seed–box energy density, J/m³.
+    #[serde(default)]
+    pub seed_box_j_m3: f64,
+}
+
+impl Model {
+    /// The `--set` list the model stands for.
+    pub fn sets(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .parameters
+            .iter()
+            .map(|(k, x)| format!("{k}={x}"))
+            .collect();
+        if let Some(c) = self.effects.cohesion {
+            v.push(format!("seed_seed.cohesion_j_m3={}", c.seed_seed_j_m3));
+            v.push(format!("seed_box.cohesion_j_m3={}", c.seed_box_j_m3));
+        }
+        v
+    }
+}
+
+/// One measured quantity at one condition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measurement {
+    /// 1-based line of the CSV.
+    pub line: usize,
+    /// Rig.
+    pub rig: String,
+    /// Variety key.
+    pub variety: String,
+    /// Spheres, if the row fixes them.
+    pub spheres: Option<usize>,
+    /// Condition: rig parameter → value.
+    pub conditions: BTreeMap<String, f64>,
+    /// Output key.
+    pub quantity: String,
+    /// Measured mean.
+    pub mean: f64,
+    /// Measured standard deviation.
+    pub sd: f64,
+    /// Number of measurements.
+    pub n: f64,
+}
+
+/// A rig's parameter keys and output keys.
+pub type RigNames = (Vec<String>, Vec<String>);
+
+/// Parse a measurements CSV, checking rigs, quantities and condition parameters against
+/// `chufa rigs RIG --json` (`info` looks a rig up).
+pub fn read_measurements(
+    text: &str,
+    file: &str,
+    info: &mut dyn FnMut(&str) -> Result<RigNames, String>,
+) -> Result<Vec<Measurement>, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or_else(|| {
+        format!("{file}: empty file (a header rig,variety,...,quantity,mean,sd,n is needed)")
+    })?;
+    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+    for need in ["rig", "variety", "quantity", "mean", "sd", "n"] {
+        if !cols.iter().any(|c| c == need) {
+            return Err(format!(
+                "{file}: line 1: no `{need}` column (have: {})",
+                cols.join(", ")
+            ));
+        }
+    }
+    let idx = |name: &str| cols.iter().position(|c| c == name);
+    let fixed = ["rig", "variety", "spheres", "quantity", "mean", "sd", "n"];
+    let mut rigs: BTreeMap<String, RigNames> = BTreeMap::new();
+    let mut out: Vec<Measurement> = Vec::new();
+    for (i, l) in lines {
+        let line = i + 1;
+        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        if cells.len() != cols.len() {
+            return Err(format!(
+                "{file}: line {line}: {} cells, the header has {}",
+                cells.len(),
+                cols.len()
+            ));
+        }
+        let at = |name: &str| idx(name).map(|k| (k, cells[k]));
+        let num = |name: &str| -> Result<Option<f64>, String> {
+            match at(name) {
+                None => Ok(None),
+                Some((_, "")) => Ok(None),
+                Some((k, t)) => t
+                    .replace('−', "-")
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .map(Some)
+                    .ok_or_else(|| {
+                        format!(
+                            "{file}: line {line}, column {} ({name}): {t:?} is not a number",
+                            k + 1
+                        )
+                    }),
+            }
+        };
+        let rig = at("rig").map(|c| c.1.to_string()).unwrap_or_default();
+        if !rigs.contains_key(&rig) {
+            let got = info(&rig).map_err(|e| {
+                format!(
+                    "{file}: line {line}, column {} (rig): {e}",
+                    idx("rig").unwrap_or(0) + 1
+                )
+            })?;
+            rigs.insert(rig.clone(), got);
+        }
+        let (params, outputs) = &rigs[&rig];
+        let quantity = at("quantity").map(|c| c.1.to_string()).unwrap_or_default();
+        if !outputs.contains(&quantity) {
+            return Err(format!(
+                "{file}: line {line}, column {} (quantity): {quantity:?} is not an output of {rig} (closest: {})",
+                idx("quantity").unwrap_or(0) + 1,
+                closest(&quantity, outputs)
+            ));
+        }
+        let mut conditions = BTreeMap::new();
+        for (k, c) in cols.iter().enumerate() {
+            if fixed.contains(&c.as_str()) || cells[k].is_empty() {
+                continue;
+            }
+            if !params.contains(c) {
+                return Err(format!(
+                    "{file}: line 1, column {} ({c}): not a parameter of {rig} (closest: {})",
+                    k + 1,
+                    closest(c, params)
+                ));
+            }
+            conditions.insert(c.clone(), num(c)?.unwrap_or(f64::NAN));
+        }
+        let mean = num("mean")?.ok_or_else(|| format!("{file}: line {line}: `mean` is empty"))?;
+        let sd = num("sd")?.ok_or_else(|| format!("{file}: line {line}: `sd` is empty"))?;
+        let n = num("n")?.ok_or_else(|| format!("{file}: line {line}: `n` is empty"))?;
+        if sd <= 0.0 {
+            return Err(format!(
+                "{file}: line {line}, column {} (sd): {sd} must be above 0",
+                idx("sd").unwrap_or(0) + 1
+            ));
+        }
+        if n < 1.0 {
+            return Err(format!(
+                "{file}: line {line}, column {} (n): {n} must be at least 1",
+                idx("n").unwrap_or(0) + 1
+            ));
+        }
+        let m = Measurement {
+            line,
+            rig,
+            variety: at("variety").map(|c| c.1.to_string()).unwrap_or_default(),
+            spheres: num("spheres")?.map(|x| x as usize),
+            conditions,
+            quantity,
+            mean,
+            sd,
+            n,
+        };
+        if chufa_seeds::by_key(&m.variety).is_none() {
+            return Err(format!(
+                "{file}: line {line}, column {} (variety): {:?} is not known (valid: jinong1, jinong2, jinong3)",
+                idx("variety").unwrap_or(0) + 1,
+                m.variety
+            ));
+        }
+        if let Some(d) = out.iter().find(|o| {
+            o.rig == m.rig
+                && o.variety == m.variety
+                && o.spheres == m.spheres
+                && o.conditions == m.conditions
+                && o.quantity == m.quantity
+        }) {
+            return Err(format!(
+                "{file}: line {line} repeats line {} (same rig, variety, conditions and quantity)",
+                d.line
+            ));
+        }
+        out.push(m);
+    }
+    if out.is_empty() {
+        return Err(format!("{file}: no measurement rows"));
+    }
+    Ok(out)
+}
+
+/// A compared row.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    /// Rig.
+    pub rig: String,
+    /// Variety.
+    pub variety: String,
+    /// Quantity.
+    pub quantity: String,
+    /// Conditions.
+    pub conditions: BTreeMap<String, f64>,
+    /// Measured mean, sd, n.
+    pub measured: Value,
+    /// Predicted mean, sd, replicates.
+    pub predicted: Value,
+    /// z-score.
+    pub z: f64,
+    /// |z| > 2.
+    pub fails: bool,
+}
+
+/// The whole comparison.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Comparison {
+    /// Rows.
+    pub rows: Vec<Row>,
+    /// RMSE of (predicted − measured) / sd over all rows.
+    pub rmse: f64,
+    /// Σ z² / rows.
+    pub chi2_per_dof: f64,
+    /// Rows with |z| > 2.
+    pub failures: usize,
+}
+
+/// Simulate `model` at every measurement's condition and compare.
+pub fn compare(
+    meas: &[Measurement],
+    model: &Model,
+    store: &Path,
+    jobs: usize,
+) -> Result<Comparison, String> {
+    let reps = model.replicates.unwrap_or(3).max(1);
+    let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
+    let mut specs = Vec::new();
+    for m in meas {
+        for seed in 1..=reps {
+            let mut set = model.sets();
+            for (k, v) in &m.conditions {
+                set.retain(|s| !s.starts_with(&format!("{k}=")));
+                set.push(format!("{k}={v}"));
+            }
+            specs.push(CaseSpec {
+                rig: m.rig.clone(),
+                variety: m.variety.clone(),
+                spheres: model.spheres.or(m.spheres).unwrap_or(9),
+                profile: profile.clone(),
+                seed,
+                set,
+            });
+        }
+    }
+    let results = run_cases(store, &specs, jobs)?;
+    let mut rows = Vec::new();
+    for (i, m) in meas.iter().enumerate() {
+        let chunk = &results[i * reps as usize..(i + 1) * reps as usize];
+        let vals: Vec<f64> = chunk
+            .iter()
+            .filter_map(|r| r.as_ref()?["outputs"][m.quantity.as_str()].as_f64())
+            .collect();
+        let k = vals.len() as f64;
+        let mean = vals.iter().sum::<f64>() / k;
+        let sd = if vals.len() > 1 {
+            (vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        let z = (mean - m.mean) / (m.sd * m.sd / m.n + sd * sd / k.max(1.0)).sqrt();
+        rows.push(Row {
+            rig: m.rig.clone(),
+            variety: m.variety.clone(),
+            quantity: m.quantity.clone(),
+            conditions: m.conditions.clone(),
+            measured: json!({"mean": m.mean, "sd": m.sd, "n": m.n}),
+            predicted: json!({"mean": mean, "sd": sd, "replicates": vals.len()}),
+            z,
+            fails: z.is_nan() || z.abs() > 2.0,
+        });
+    }
+    let n = rows.len() as f64;
+    let rmse = (meas
+        .iter()
+        .zip(&rows)
+        .map(|(m, r)| {
+            let p = r.predicted["mean"].as_f64().unwrap_or(f64::NAN);
+            ((p - m.mean) / m.sd).powi(2)
+        })
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let chi2 = rows.iter().map(|r| r.z * r.z).sum::<f64>() / n;
+    let failures = rows.iter().filter(|r| r.fails).count();
+    Ok(Comparison {
+        rows,
+        rmse,
+        chi2_per_dof: chi2,
+        failures,
+    })
+}
+
+/// Read a model file.
+pub fn read_model(path: &Path) -> Result<Model, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.to_string().trim()))
+}
+
+fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let pts: Vec<(f64, f64, f64)> = c
+        .rows
+        .iter()
+        .map(|r| {
+            (
+                r.measured["mean"].as_f64().unwrap_or(f64::NAN),
+                r.predicted["mean"].as_f64().unwrap_or(f64::NAN),
+                r.predicted["sd"].as_f64().unwrap_or(0.0),
+            )
+        })
+        .collect();
+    let lo = pts
+        .iter()
+        .map(|p| p.0.min(p.1))
+        .fold(f64::INFINITY, f64::min);
+    let hi = pts
+        .iter()
+        .map(|p| p.0.max(p.1))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let series: Vec<Series<'_>> = vec![
+        ("predicted vs measured", "#1f77b4", pts),
+        ("parity", "#7f7f7f", vec![(lo, lo, 0.0), (hi, hi, 0.0)]),
+    ];
+    let svg = xy_svg("Parity", "measured", "predicted", &series);
+    crate::files::write_atomic(&dir.join("parity.svg"), svg.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let conds: Vec<String> = c
+        .rows
+        .iter()
+        .flat_map(|r| r.conditions.keys().cloned())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    for k in conds {
+        let mut pts: Vec<(f64, f64, f64)> = c
+            .rows
+            .iter()
+            .filter_map(|r| Some((*r.conditions.get(&k)?, r.z, 0.0)))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (x0, x1) = (
+            pts.first().map_or(0.0, |p| p.0),
+            pts.last().map_or(1.0, |p| p.0),
+        );
+        let series: Vec<Series<'_>> = vec![
+            ("z", "#d62728", pts),
+            ("z = +2", "#7f7f7f", vec![(x0, 2.0, 0.0), (x1, 2.0, 0.0)]),
+            ("z = -2", "#7f7f7f", vec![(x0, -2.0, 0.0), (x1, -2.0, 0.0)]),
+        ];
+        let svg = xy_svg(&format!("Residuals against {k}"), &k, "z", &series);
+        crate::files::write_atomic(&dir.join(format!("residuals_{k}.svg")), svg.as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Run `chufa compare`.
+pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
+    let file = a.measurements.display().to_string();
+    let text = std::fs::read_to_string(&a.measurements).map_err(|e| format!("{file}: {e}"))?;
+    let mut lookup = |rig: &str| -> Result<RigNames, String> {
+        let i = rig_info(rig)?;
+        Ok((i.keys(), i.outputs.clone()))
+    };
+    let meas = read_measurements(&text, &file, &mut lookup)?;
+    let model = match &a.model {
+        Some(p) => read_model(p)?,
+        None => Model::default(),
+    };
+    let c = compare(&meas, &model, &a.store, a.jobs)?;
+    if let Some(dir) = &a.plot {
+        plots(&c, dir)?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&c).expect("serialisable")
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<14} {:<9} {:<28} {:<28} {:>16} {:>16} {:>7}  fails",
+        "rig", "variety", "quantity", "conditions", "measured", "predicted", "z"
+    );
+    for r in &c.rows {
+        let cond: Vec<String> = r
+            .conditions
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:<14} {:<9} {:<28} {:<28} {:>8.2} ± {:<6.2} {:>8.2} ± {:<6.2} {:>7.2}  {}",
+            r.rig,
+            r.variety,
+            r.quantity,
+            cond.join(" "),
+            r.measured["mean"].as_f64().unwrap_or(f64::NAN),
+            r.measured["sd"].as_f64().unwrap_or(f64::NAN),
+            r.predicted["mean"].as_f64().unwrap_or(f64::NAN),
+            r.predicted["sd"].as_f64().unwrap_or(f64::NAN),
+            r.z,
+            if r.fails { "FAILS" } else { "" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "rmse {:.3} (in units of each row's sd), chi2 per dof {:.3}, {} of {} rows fail (|z| > 2)",
+        c.rmse,
+        c.chi2_per_dof,
+        c.failures,
+        c.rows.len()
+    );
+    print!("{s}");
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,121 @@
+//! `chufa compare` as a user runs it.
+
+use std::process::Command;
+
+fn chufa() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_chufa"))
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("chufa-compare-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn compare_finds_the_row_the_model_misses() {
+    // Free fall of Jinong 1 on steel: the model's e is 0.65 (Table 4), the rig recovers it
+    // within 2 % (0.6469 from 100 mm). A measurement of 0.65 ± 0.01 agrees (|z| < 2); one of
+    // 0.80 ± 0.01 from 200 mm fails by far (z ≈ -35).
+    let d = scratch("free-fall");
+    let meas = d.join("m.csv");
+    // Conditions are numbers: the drop height (the plate stays steel).
+    std::fs::write(
+        &meas,
+        "rig,variety,spheres,drop_height_mm,quantity,mean,sd,n\n\
+         free-fall,jinong1,1,100,restitution,0.65,0.01,5\n\
+         free-fall,jinong1,1,200,restitution,0.80,0.01,5\n",
+    )
+    .unwrap();
+    let model = d.join("model.toml");
+    std::fs::write(&model, "replicates = 1\n").unwrap();
+    let out = chufa()
+        .args(["compare"])
+        .arg(&meas)
+        .arg("--model")
+        .arg(&model)
+        .args(["--json", "--plot"])
+        .arg(d.join("plots"))
+        .arg("--store")
+        .arg(d.join("store"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["fails"], false, "{}", rows[0]);
+    assert_eq!(rows[1]["fails"], true, "{}", rows[1]);
+    assert!(rows[1]["z"].as_f64().unwrap() < -10.0);
+    for k in ["rmse", "chi2_per_dof"] {
+        assert!(j[k].as_f64().unwrap() > 1.0, "{k}");
+    }
+    for r in rows {
+        for k in [
+            "rig",
+            "quantity",
+            "conditions",
+            "measured",
+            "predicted",
+            "z",
+            "fails",
+        ] {
+            assert!(!r[k].is_null(), "row key {k}");
+        }
+    }
+    assert!(d.join("plots/parity.svg").is_file());
+    assert!(d.join("plots/residuals_drop_height_mm.svg").is_file());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_measurement_files_name_line_and_column() {
+    let d = scratch("bad");
+    for (text, needle) in [
+        (
+            "rig,variety,quantity,mean,sd,n\nno-rig,jinong1,restitution,1,1,1\n",
+            "line 2, column 1 (rig)",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,bounce,1,1,1\n",
+            "line 2, column 3 (quantity)",
+        ),
+        (
+            "rig,variety,height,quantity,mean,sd,n\nfree-fall,jinong1,5,restitution,1,1,1\n",
+            "column 3 (height): not a parameter",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,abc,1,1\n",
+            "line 2, column 4 (mean)",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0,1\n",
+            "(sd): 0 must be above 0",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.1,0\n",
+            "(n): 0 must be at least 1",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.1,3\nfree-fall,jinong1,restitution,0.7,0.1,3\n",
+            "line 3 repeats line 2",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,wheat,restitution,0.6,0.1,3\n",
+            "(variety)",
+        ),
+    ] {
+        let f = d.join("m.csv");
+        std::fs::write(&f, text).unwrap();
+        let out = chufa().arg("compare").arg(&f).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{text}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{needle:?} not in {err}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
