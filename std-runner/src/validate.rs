@@ -270,14 +270,24 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         .map_or(f64::NAN, |t| t.max_shear_strength_kpa);
     let mut curves: Vec<(String, Points)> = Vec::new();
     let mut table = String::new();
-    for (label, box_friction) in [
-        ("PMMA box, μ 0.4 (Table 7 0-level)", None),
-        ("frictionless box", Some("seed_box.static_friction=0")),
+    let clump_label = format!(
+        "{}-sphere seeds, PMMA box, μ 0.4 (Table 7 0-level)",
+        c.spheres
+    );
+    for (label, box_friction, spheres) in [
+        (clump_label.as_str(), None, c.spheres),
+        (
+            "frictionless box",
+            Some("seed_box.static_friction=0"),
+            c.spheres,
+        ),
+        ("equivalent spheres, PMMA box (no interlocking)", None, 1),
     ] {
-        // The frictionless box only at the ends of the path: evidence, not a second table.
-        let path: Vec<(f64, f64)> = match box_friction {
-            None => TABLE10.to_vec(),
-            Some(_) => vec![TABLE10[0], TABLE10[4]],
+        // The controls only at the ends of the path: evidence, not a second table.
+        let path: Vec<(f64, f64)> = if box_friction.is_none() && spheres == c.spheres {
+            TABLE10.to_vec()
+        } else {
+            vec![TABLE10[0], TABLE10[4]]
         };
         let mut specs = Vec::new();
         for &(mu, _) in &path {
@@ -289,7 +299,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
                     set.push(f.to_string());
                 }
                 set.extend(c.shear.iter().cloned());
-                specs.push(c.case("direct-shear", "jinong1", c.spheres, seed, &set));
+                specs.push(c.case("direct-shear", "jinong1", spheres, seed, &set));
             }
         }
         let results = c.run(&specs)?;
@@ -335,16 +345,34 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         &[
             ("chufa, PMMA box", "#1f77b4", curves[0].1.clone()),
             ("chufa, frictionless box", "#2ca02c", curves[1].1.clone()),
+            ("chufa, equivalent spheres", "#9467bd", curves[2].1.clone()),
             ("EDEM (Table 10)", "#d62728", edem),
             ("measured (Table 6)", "#7f7f7f", meas),
         ],
     );
     crate::files::write_atomic(&plots.join("table10.svg"), svg.as_bytes())
         .map_err(|e| format!("writing table10.svg: {e}"))?;
+    // What the controls say, in numbers.
+    let end = |k: usize, which: usize| curves[k].1.get(which).map_or(f64::NAN, |p| p.1);
+    let last = |k: usize| curves[k].1.last().map_or(f64::NAN, |p| p.1);
+    let rise = |k: usize| last(k) / end(k, 0);
+    let mut why = String::new();
+    let _ = writeln!(
+        why,
+        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, are far closer to EDEM ({:.1} and {:.1} kPa against 50.7 and 122.9). The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps of 25–40 % of the smaller sphere radius at the ring edges show the seeds caught at the shear plane. The sample mass (not given by the paper; here 36.5 g, 15–18 mm loaded) is the third unknown.\n",
+        TABLE10[4].1 / TABLE10[0].1,
+        c.spheres,
+        rise(0),
+        rise(2),
+        end(0, 0),
+        end(1, 0),
+        end(2, 0),
+        last(2),
+    );
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(
         md,
-        "Jinong 1, {}, 200 kPa, fast profile, the other parameters at Table 7's 0-level (ν 0.4, G 165 MPa, seed–PMMA μs 0.4, μr 0.05 both, e 0.45 seed–seed and 0.5 seed–PMMA). The target of the issue is agreement within 15 % and the same monotone trend.\n\n![Table 10](validation/table10.svg)\n{table}",
+        "Jinong 1, {}, 200 kPa, fast profile, the other parameters at Table 7's 0-level (ν 0.4, G 165 MPa, seed–PMMA μs 0.4, μr 0.05 both, e 0.45 seed–seed and 0.5 seed–PMMA). The target of the issue is agreement within 15 % and the same monotone trend.\n\n![Table 10](validation/table10.svg)\n{table}{why}",
         if c.spheres == 1 {
             "equivalent spheres (--quick)".to_string()
         } else {
