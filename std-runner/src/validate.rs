@@ -270,6 +270,8 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         .map_or(f64::NAN, |t| t.max_shear_strength_kpa);
     let mut curves: Vec<(String, Points)> = Vec::new();
     let mut table = String::new();
+    // Of the main path: largest overlaps, loaded heights and masses, for the explanation.
+    let (mut overlaps, mut heights, mut masses) = (Vec::new(), Vec::new(), Vec::new());
     let clump_label = format!(
         "{}-sphere seeds, PMMA box, μ 0.4 (Table 7 0-level)",
         c.spheres
@@ -303,6 +305,13 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
             }
         }
         let results = c.run(&specs)?;
+        if curves.is_empty() {
+            for r in &results {
+                overlaps.extend(output(r, "max_overlap_pct"));
+                heights.extend(output(r, "sample_height_mm"));
+                masses.extend(output(r, "sample_mass_g"));
+            }
+        }
         let mut points = Vec::new();
         let _ = writeln!(
             table,
@@ -353,13 +362,15 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     crate::files::write_atomic(&plots.join("table10.svg"), svg.as_bytes())
         .map_err(|e| format!("writing table10.svg: {e}"))?;
     // What the controls say, in numbers.
+    let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let end = |k: usize, which: usize| curves[k].1.get(which).map_or(f64::NAN, |p| p.1);
     let last = |k: usize| curves[k].1.last().map_or(f64::NAN, |p| p.1);
     let rise = |k: usize| last(k) / end(k, 0);
     let mut why = String::new();
     let _ = writeln!(
         why,
-        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, are far closer to EDEM ({:.1} and {:.1} kPa against 50.7 and 122.9). The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps of 25–40 % of the smaller sphere radius at the ring edges show the seeds caught at the shear plane. The sample mass (not given by the paper; here 36.5 g, 15–18 mm loaded) is the third unknown.\n",
+        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, are far closer to EDEM ({:.1} and {:.1} kPa against 50.7 and 122.9). The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass (not given by the paper; here {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded) is the third unknown.\n",
         TABLE10[4].1 / TABLE10[0].1,
         c.spheres,
         rise(0),
@@ -368,6 +379,12 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         end(1, 0),
         end(2, 0),
         last(2),
+        lo(&overlaps),
+        hi(&overlaps),
+        lo(&masses),
+        hi(&masses),
+        lo(&heights),
+        hi(&heights),
     );
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(
