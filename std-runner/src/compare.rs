@@ -461,7 +461,7 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         plots(&c, dir)?;
     }
     if a.json {
-        println!(
+        crate::outln!(
             "{}",
             serde_json::to_string_pretty(&c).expect("serialisable")
         );
@@ -502,6 +502,6 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         c.failures,
         c.rows.len()
     );
-    print!("{s}");
+    crate::out!("{s}");
     Ok(ExitCode::SUCCESS)
 }

@@ -849,7 +849,7 @@ fn evaluate_path(
     let key_values: Vec<f64> = points.iter().map(|p| p.setting[key]).collect();
     let b = doe::bracket(&key_values, &responses, target).map_err(|e| format!("{file}: {e}"))?;
 
-    println!(
+    crate::outln!(
         "path of steepest ascent: {} points along {key_name} (the key factor); target {response} = {target}",
         points.len()
     );
@@ -878,16 +878,16 @@ fn evaluate_path(
             },
         ]);
     }
-    print!("{}", render_table(&rows, 0));
-    println!(
+    crate::out!("{}", render_table(&rows, 0));
+    crate::outln!(
         "best point: {} (relative error {:.2} %)",
         b.best + 1,
         100.0 * b.relative_errors[b.best]
     );
     match (b.interval, b.fraction, b.value) {
         (Some((i, j)), Some(fraction), Some(value)) => {
-            println!("the target is bracketed by points {} and {}", i + 1, j + 1);
-            println!(
+            crate::outln!("the target is bracketed by points {} and {}", i + 1, j + 1);
+            crate::outln!(
                 "interpolated optimum: {key_name} = {} ({} of the way along the path)",
                 sig(value, 6),
                 sig(fraction, 4)
@@ -905,12 +905,12 @@ fn evaluate_path(
             let optimum =
                 doe::interpolate_path(&path, fraction).map_err(|e| format!("{file}: {e}"))?;
             for ((name, value), f) in optimum.iter().zip(factors) {
-                println!("  {name} = {}{}", sig(*value, 6), unit_suffix(&f.unit));
+                crate::outln!("  {name} = {}{}", sig(*value, 6), unit_suffix(&f.unit));
             }
         }
-        _ => println!("the target is not bracketed by the path"),
+        _ => crate::outln!("the target is not bracketed by the path"),
     }
-    println!(
+    crate::outln!(
         "at a bound of the screened range: {}",
         if b.at_bound { "yes" } else { "no" }
     );
@@ -2237,7 +2237,7 @@ fn run_campaign(design: &Design, c: &CampaignArgs) -> Result<ExitCode, String> {
             "the finished cases are kept: run the same command again to retry only the failed \
              ones (results.csv is written once every case has a result)"
         );
-        println!(
+        crate::outln!(
             "ran {} new case(s), {} failed ({} of {} were already done)",
             report.ran,
             report.failed.len(),
@@ -2248,14 +2248,14 @@ fn run_campaign(design: &Design, c: &CampaignArgs) -> Result<ExitCode, String> {
     }
 
     let (replicates_path, results_path, responses) = gather(design, &entries, store, &c.response)?;
-    println!(
+    crate::outln!(
         "ran {} new cases ({} of {} were already done); responses {}",
         report.ran,
         done.len(),
         unique.len(),
         responses.join(", ")
     );
-    println!(
+    crate::outln!(
         "wrote {}, {} and {}",
         design_path.display(),
         replicates_path.display(),

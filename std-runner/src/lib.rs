@@ -3,6 +3,25 @@
 //! The workstation side of chufa: heap storage, the generic rig driver, the reference benchmark
 //! and the `chufa` command. The physics lives in `chufa-core` and the plugins; this crate drives it.
 
+/// `println!` that ignores a closed stdout (`chufa ... | head`), so a reader that stops early
+/// never turns into a panic.
+#[macro_export]
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout, as [`outln!`].
+#[macro_export]
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 pub mod bench;
 pub mod checkpoint;
 pub mod compare;

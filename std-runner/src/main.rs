@@ -270,7 +270,7 @@ fn main() -> ExitCode {
         Some(Command::Resume(a)) => resume(a),
         Some(Command::Varieties { json }) => {
             if json {
-                println!(
+                chufa::outln!(
                     "{}",
                     serde_json::to_string_pretty(&seeds_cli::varieties_json())
                         .expect("serialisable")
@@ -443,56 +443,56 @@ const BULK_MATERIALS: &[Spec] = &[
     Spec {
         key: "seed.shear_modulus_pa",
         unit: "Pa",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, true, f64::INFINITY, false),
         doc: "seed shear modulus (calibrated: 165 MPa, Table 11; Table 7 factor B)",
     },
     Spec {
         key: "seed.poisson_ratio",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(-1.0, true, 0.5, false),
         doc: "seed Poisson ratio (calibrated: 0.4; Table 7 factor A)",
     },
     Spec {
         key: "seed_seed.static_friction",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, false, f64::INFINITY, false),
         doc: "seed-seed static friction (calibrated: Section 5.2; Table 7 factor C)",
     },
     Spec {
         key: "seed_seed.rolling_friction",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, false, f64::INFINITY, false),
         doc: "seed-seed rolling friction (calibrated: 0.05; Table 7 factor E)",
     },
     Spec {
         key: "seed_seed.restitution",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, true, 1.0, false),
         doc: "seed-seed restitution (calibrated: 0.45; Table 7 factor G)",
     },
     Spec {
         key: "seed_box.static_friction",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, false, f64::INFINITY, false),
         doc: "seed-box static friction (calibrated PMMA: 0.34, Table 11; Table 7 factor D)",
     },
     Spec {
         key: "seed_box.rolling_friction",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, false, f64::INFINITY, false),
         doc: "seed-box rolling friction (calibrated: 0.05; Table 7 factor F)",
     },
     Spec {
         key: "seed_box.restitution",
         unit: "1",
-        default: "measured",
+        default: "calibrated",
         kind: number(0.0, true, 1.0, false),
         doc: "seed-box restitution (calibrated PMMA: 0.55, Table 11; Table 7 factor H)",
     },
@@ -961,12 +961,12 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     if a.json {
         print_json(true, Some(&j));
     } else if let Some(mc) = j["outputs"].as_object().filter(|o| !o.is_empty()) {
-        println!("Mohr-Coulomb fit over {} normal stresses:", results.len());
+        chufa::outln!("Mohr-Coulomb fit over {} normal stresses:", results.len());
         for (k, v) in mc {
-            println!("  {k} = {v:.4}");
+            chufa::outln!("  {k} = {v:.4}");
         }
         if let Some(m) = j.get("measured") {
-            println!("  measured (Table 6): {m}");
+            chufa::outln!("  measured (Table 6): {m}");
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -975,7 +975,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
 /// Print a run's JSON object on stdout (with `--json`).
 fn print_json(json_out: bool, j: Option<&Value>) {
     if let (true, Some(j)) = (json_out, j) {
-        println!("{}", serde_json::to_string_pretty(j).expect("serialisable"));
+        chufa::outln!("{}", serde_json::to_string_pretty(j).expect("serialisable"));
     }
 }
 
@@ -1458,34 +1458,34 @@ fn drive(
         } else {
             format!("the paper's {}-sphere model", req.spheres)
         };
-        println!("{}: {} seed ({model})", ff.name(), variety.name());
+        chufa::outln!("{}: {} seed ({model})", ff.name(), variety.name());
         for o in ff.outputs() {
             let unit = if o.unit == "1" { "" } else { o.unit };
-            println!("  {} = {:.4} {unit}", o.key, get(o.key));
+            chufa::outln!("  {} = {:.4} {unit}", o.key, get(o.key));
         }
         if input_value.is_nan() {
-            println!("  {input_key}: {input_source}");
+            chufa::outln!("  {input_key}: {input_source}");
         } else if matches!(ff, AnyRig::DirectShear(_)) {
-            println!(
+            chufa::outln!(
                 "  {input_key}: simulated {:.2} kPa against the paper's measured {:.2} kPa ({input_source})",
                 get(input_key),
                 input_value
             );
         } else {
-            println!(
+            chufa::outln!(
                 "  {input_key}: measured {:.4} against the model input {:.2} ({input_source})",
                 get(input_key),
                 input_value
             );
         }
-        println!(
+        chufa::outln!(
             "  {} steps of {:.2e} s in {:.3} s wall time",
             out.steps,
             ff.dt(),
             out.wall_time_s
         );
         if let Some(dir) = &req.out {
-            println!(
+            chufa::outln!(
                 "  files: {}/result.json, series.csv, series.svg, run.pvd (ParaView)",
                 dir.display()
             );
@@ -1559,20 +1559,20 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
         }
     };
     if json_out {
-        println!(
+        chufa::outln!(
             "{}",
             serde_json::to_string_pretty(&chosen).expect("serialisable")
         );
         return Ok(ExitCode::SUCCESS);
     }
     for r in chosen {
-        println!(
+        chufa::outln!(
             "{}: {}",
             r["rig"].as_str().unwrap_or(""),
             r["doc"].as_str().unwrap_or("")
         );
         for p in r["parameters"].as_array().into_iter().flatten() {
-            println!(
+            chufa::outln!(
                 "  --set {}=…  [{}] default {}, valid {}  — {}",
                 p["key"].as_str().unwrap_or(""),
                 p["unit"].as_str().unwrap_or(""),
@@ -1582,7 +1582,7 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             );
         }
         for o in r["outputs"].as_array().into_iter().flatten() {
-            println!(
+            chufa::outln!(
                 "  output {} [{}] — {}",
                 o["key"].as_str().unwrap_or(""),
                 o["unit"].as_str().unwrap_or(""),
@@ -1653,9 +1653,9 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
     };
     bar.finish();
     if a.json {
-        println!("{}", serde_json::to_string(&report).expect("serialisable"));
+        chufa::outln!("{}", serde_json::to_string(&report).expect("serialisable"));
     } else {
-        println!(
+        chufa::outln!(
             "settled box: {} {}s ({} spheres), settled {} steps in {:.1} s",
             report.particles,
             report.particle,
@@ -1663,7 +1663,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             report.settle_steps,
             report.settle_wall_time_s
         );
-        println!(
+        chufa::outln!(
             "timed {} steps in {:.3} s: {:.3} M particle-steps/s, {:.3} M sphere-steps/s ({} thread(s))",
             report.timed_steps,
             report.timed_wall_time_s,
@@ -1671,11 +1671,13 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             report.sphere_steps_per_s / 1e6,
             report.threads
         );
-        println!(
+        chufa::outln!(
             "contacts per particle {:.3}, wall contacts {}, pair-list builds in the timed stage {}",
-            report.contacts_per_particle, report.wall_contacts, report.timed_rebuilds
+            report.contacts_per_particle,
+            report.wall_contacts,
+            report.timed_rebuilds
         );
-        println!(
+        chufa::outln!(
             "memory: {:.1} MB allocated; {} B per sphere, {} B per listed pair, {} B per body",
             report.memory_bytes as f64 / 1e6,
             report.bytes_per_sphere,
@@ -1703,14 +1705,14 @@ fn shape_cmd(a: ShapeArgs) -> Result<ExitCode, BadInput> {
     }
     if a.json {
         let j = seeds_cli::shape_json(v, &r, builder, mass);
-        println!(
+        chufa::outln!(
             "{}",
             serde_json::to_string_pretty(&j).expect("serialisable")
         );
     } else {
         seeds_cli::print_shape(v, &r);
         if let Some(path) = &a.svg {
-            println!("  views written to {}", path.display());
+            chufa::outln!("  views written to {}", path.display());
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -1735,7 +1737,7 @@ fn population_cmd(a: PopulationArgs) -> Result<ExitCode, BadInput> {
     };
     let j = seeds_cli::population_json(v, generator, mass, a.count, a.seed).map_err(BadInput)?;
     if a.json {
-        println!(
+        chufa::outln!(
             "{}",
             serde_json::to_string_pretty(&j).expect("serialisable")
         );

@@ -129,8 +129,9 @@ impl Spec {
     }
 }
 
-/// Defaults that leave the value to the rig (the variety's measured data, the profile's time step).
-pub const KEYWORDS: [&str; 2] = ["measured", "auto"];
+/// Defaults that leave the value to the rig (the variety's measured data, its calibrated
+/// simulation values, the profile's time step).
+pub const KEYWORDS: [&str; 3] = ["measured", "auto", "calibrated"];
 
 /// Edit distance (Levenshtein), for "did you mean".
 pub fn distance(a: &str, b: &str) -> usize {

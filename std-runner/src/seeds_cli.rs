@@ -66,7 +66,7 @@ fn variety_json(v: &dyn Variety) -> Value {
 
 /// Print the varieties as a table.
 pub fn print_varieties() {
-    println!(
+    crate::outln!(
         "{:<9} {:<9} {:>8} {:>7} {:>7}  {:<22} {:<22} {:<22} {:>8} {:>6}",
         "key",
         "name",
@@ -82,7 +82,7 @@ pub fn print_varieties() {
     for v in BUILTIN {
         let d = v.dimensions();
         let f = |s: chufa_seeds::variety::SizeStat| format!("{:.2} ± {:.2}", s.mean_mm, s.sd_mm);
-        println!(
+        crate::outln!(
             "{:<9} {:<9} {:>8.0} {:>6.1}% {:>6.0}g  {:<22} {:<22} {:<22} {:>8.1} {:>6}",
             v.key(),
             v.name(),
@@ -100,9 +100,11 @@ pub fn print_varieties() {
                 .join("/")
         );
     }
-    println!("restitution (seed, pmma, steel, copper) and static friction (pmma, steel, copper):");
+    crate::outln!(
+        "restitution (seed, pmma, steel, copper) and static friction (pmma, steel, copper):"
+    );
     for v in BUILTIN {
-        println!(
+        crate::outln!(
             "  {:<9} e = {:.2}, {:.2}, {:.2}, {:.2}   μs = {:.2}, {:.2}, {:.2}   calibrated seed–seed μs = {:.2}",
             v.key(),
             v.seed_restitution(),
@@ -248,18 +250,22 @@ pub fn shape_svg(v: &dyn Variety, r: &ShapeReport) -> String {
 
 /// Print a shape report as text.
 pub fn print_shape(v: &dyn Variety, r: &ShapeReport) {
-    println!(
+    crate::outln!(
         "{}: {} spheres (mm, body frame: principal axes, centre of mass at the origin)",
         v.name(),
         r.clump.spheres.len()
     );
-    println!(
+    crate::outln!(
         "  {:>3} {:>8} {:>8} {:>8} {:>8}",
-        "#", "x", "y", "z", "radius"
+        "#",
+        "x",
+        "y",
+        "z",
+        "radius"
     );
     for (i, s) in r.clump.spheres.iter().enumerate() {
         let p = s.offset * 1e3;
-        println!(
+        crate::outln!(
             "  {:>3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
             i + 1,
             p.x,
@@ -269,7 +275,7 @@ pub fn print_shape(v: &dyn Variety, r: &ShapeReport) {
         );
     }
     let f = &r.fidelity;
-    println!(
+    crate::outln!(
         "  mass {:.4} g, volume {:.1} mm³, principal inertia {:.4e} {:.4e} {:.4e} kg m²",
         r.clump.mass * 1e3,
         r.clump.mass / v.density_kg_m3() * 1e9,
@@ -277,7 +283,7 @@ pub fn print_shape(v: &dyn Variety, r: &ShapeReport) {
         r.clump.inertia.y,
         r.clump.inertia.z
     );
-    println!(
+    crate::outln!(
         "  fidelity: union {:.1} mm³ of the ellipsoid's {:.1} mm³, IoU {:.3}, max surface deviation {:.3} mm",
         f.union_volume_m3 * 1e9,
         f.ellipsoid_volume_m3 * 1e9,
@@ -321,16 +327,16 @@ pub fn population_json(
 pub fn print_population(v: &dyn Variety, j: &Value) {
     let g = |a: &str, b: &str| j[a][b].as_f64().unwrap_or(f64::NAN);
     let m = |a: &str, b: &str| j["measured"][a][b].as_f64().unwrap_or(f64::NAN);
-    println!(
+    crate::outln!(
         "{}: {} seeds, generator {}, seed {}",
         v.name(),
         j["count"],
         j["generator"].as_str().unwrap_or(""),
         j["seed"]
     );
-    println!("  {:<10} {:>16} {:>16}", "", "drawn mm", "measured mm");
+    crate::outln!("  {:<10} {:>16} {:>16}", "", "drawn mm", "measured mm");
     for k in ["length", "width", "thickness"] {
-        println!(
+        crate::outln!(
             "  {:<10} {:>7.3} ± {:<6.3} {:>7.3} ± {:<6.3}",
             k,
             g("mean_mm", k),
@@ -339,11 +345,11 @@ pub fn print_population(v: &dyn Variety, j: &Value) {
             m("sd_mm", k)
         );
     }
-    println!(
+    crate::outln!(
         "  thousand-seed weight {:.1} g (measured {:.0} g, mass model {})",
         j["thousand_seed_weight_g"].as_f64().unwrap_or(f64::NAN),
         v.thousand_seed_weight_g(),
         j["mass_model"].as_str().unwrap_or("")
     );
-    println!("  rejected draws: {}", j["rejected"]);
+    crate::outln!("  rejected draws: {}", j["rejected"]);
 }

@@ -565,6 +565,6 @@ pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
     );
     crate::files::write_atomic(&a.out, md.as_bytes())
         .map_err(|e| format!("{}: {e}", a.out.display()))?;
-    println!("wrote {} and {}/", a.out.display(), plots.display());
+    crate::outln!("wrote {} and {}/", a.out.display(), plots.display());
     Ok(ExitCode::SUCCESS)
 }
