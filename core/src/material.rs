@@ -32,8 +32,10 @@ impl Material {
         check(
             "poisson_ratio",
             poisson_ratio,
-            poisson_ratio > -1.0 && poisson_ratio < 0.5,
-            "(-1, 0.5)",
+            // 0.5 (incompressible) is the high level of the paper's screen (Table 7); the
+            // Hertz and Mindlin moduli stay finite there.
+            poisson_ratio > -1.0 && poisson_ratio <= 0.5,
+            "(-1, 0.5]",
         )?;
         check("density", density, density > 0.0, "(0, inf) kg/m^3")?;
         Ok(Material {

@@ -1857,7 +1857,7 @@ fn parse_range(text: &str) -> Option<ValidRange> {
 
 /// Checks a `--set` value as `chufa run` will.
 fn check_value(p: &RigParam, text: &str) -> Result<(), String> {
-    if text == p.default && ["measured", "auto"].contains(&text) {
+    if text == p.default && crate::params::KEYWORDS.contains(&text) {
         return Ok(());
     }
     match parse_range(&p.valid) {
