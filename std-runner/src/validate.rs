@@ -246,18 +246,30 @@ fn inputs_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
         }
     }
     let results = c.run(&specs)?;
+    // The same cases with the paper's 5e-7 s step: the fast profile must agree within 5 %.
+    let paper_specs: Vec<CaseSpec> = specs
+        .iter()
+        .map(|s| CaseSpec {
+            profile: "paper".into(),
+            ..s.clone()
+        })
+        .collect();
+    let paper = c.run(&paper_specs)?;
     md.push_str("## 1. The single-seed rigs measure what the model was given\n\n");
     md.push_str("Each rig simulates its experiment with the variety's measured pair values (Tables 4 and 5) and measures them back as the paper's experiment would (eq. 6, 7, 8); the bounds are the rigs issue's: 2 % for restitution, 3 % for friction.\n\n");
-    md.push_str("| variety | rig | partner | quantity | model input | measured | error | within bound |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
-    for ((v, rig, partner, key, input, bound), r) in rows.iter().zip(&results) {
+    md.push_str("The last two columns run the same case with the paper profile (5e-7 s): the fast profile must agree with it within 5 %.\n\n");
+    md.push_str("| variety | rig | partner | quantity | model input | measured (fast) | error | within bound | paper profile | fast vs paper |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (((v, rig, partner, key, input, bound), r), p) in rows.iter().zip(&results).zip(&paper) {
         let got = output(r, key).unwrap_or(f64::NAN);
+        let slow = output(p, key).unwrap_or(f64::NAN);
         let err = (got - input) / input;
         let _ = writeln!(
             md,
-            "| {} | {rig} | {partner} | {key} | {input:.3} | {got:.4} | {:+.2} % | {} |",
+            "| {} | {rig} | {partner} | {key} | {input:.3} | {got:.4} | {:+.2} % | {} | {slow:.4} | {:+.2} % |",
             v.name(),
             100.0 * err,
-            if err.abs() <= *bound { "yes" } else { "**no**" }
+            if err.abs() <= *bound { "yes" } else { "**no**" },
+            100.0 * (got - slow) / slow
         );
     }
     md.push('\n');
