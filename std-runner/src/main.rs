@@ -1086,9 +1086,10 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     let n = |k: &str| params::number(&req.params, k);
     let plate = || plate_from(params::word(&req.params, "plate").unwrap_or("steel"));
     let bad = |e: chufa_core::ParamError| BadInput(e.to_string());
-    // Fast profiles, by the measured accuracy of what each rig recovers (see the rigs' tests):
-    // free fall 0.1 of the Rayleigh step (restitution within 1.2 % of the paper profile's), the
-    // pendulum 0.05 (its seed-seed impact is shorter: 0.1 gives -4 % for e = 0.28), the incline 0.1.
+    // Fast profiles, by the measured accuracy of what each rig recovers (docs/validation.md,
+    // section 1): free fall and pendulum 0.05 of the Rayleigh step (at 0.1 Jinong 1 on PMMA,
+    // e = 0.41, measured 0.3984, -2.8 %, against 0.4090 with the paper's 5e-7 s; the seed-seed
+    // impact gave -4 % for e = 0.28), the incline 0.1.
     let (mut rig, fast) = match req.rig.as_str() {
         "free-fall" => {
             let mut ff = FreeFall::new(
@@ -1106,7 +1107,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
                 youngs_modulus: n("seed.youngs_modulus_pa"),
                 poisson_ratio: n("seed.poisson_ratio"),
             };
-            (AnyRig::FreeFall(ff), 0.1)
+            (AnyRig::FreeFall(ff), 0.05)
         }
         "pendulum" => {
             let p = chufa_rigs::Pendulum::new(

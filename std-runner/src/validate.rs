@@ -414,9 +414,11 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
 fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), String> {
     let stresses = [50.0, 100.0, 150.0, 200.0];
     md.push_str("## 3. Table 6: the yield loci of the three varieties\n\n");
-    md.push_str("Each variety with its calibrated parameters (Table 11: μs 0.55, 0.35, 0.35; the box PMMA at Table 11's 0.34), 9-sphere seeds unless `--quick`, sheared at 50–200 kPa; Mohr–Coulomb fitted to the mean peak at each stress. The measurement's cohesion (6.9–14.5 kPa) is what a cohesionless model cannot produce; the miss at each stress says where the model fails.\n\n");
+    md.push_str("Each variety with its calibrated parameters (Table 11: μs 0.55, 0.35, 0.35; the box PMMA at Table 11's 0.34), 9-sphere seeds unless `--quick`, sheared at 50–200 kPa; Mohr–Coulomb fitted to the mean peak at each stress. chufa's contacts have no cohesion, yet a Mohr–Coulomb line through peak strengths can still have an intercept: the peak of a sample two to three seeds high includes interlocking that does not grow with σ. The miss at each stress says where the model fails.\n\n");
     md.push_str("| variety | σ, kPa | chufa τmax, kPa | measured line c + σ tan φ, kPa | miss |\n| --- | --- | --- | --- | --- |\n");
     let mut fits = String::new();
+    // (chufa cohesion, measured, chufa angle, measured) per variety.
+    let mut fit_numbers: Vec<(f64, f64, f64, f64)> = Vec::new();
     let mut series_data: Vec<(String, Points)> = Vec::new();
     for v in chufa_seeds::BUILTIN {
         let Some(test) = v.shear_test() else { continue };
@@ -451,6 +453,14 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
         let fit = chufa_rigs::direct_shear::mohr_coulomb(
             &points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(),
         );
+        if let Some((coh, phi, _)) = fit {
+            fit_numbers.push((
+                coh,
+                test.cohesion_kpa,
+                phi,
+                test.internal_friction_angle_deg,
+            ));
+        }
         if let Some((coh, phi, r2)) = fit {
             let _ = writeln!(
                 fits,
@@ -464,6 +474,22 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
     }
     md.push_str("\n| variety | chufa cohesion, kPa | measured | chufa friction angle, ° | measured | R² |\n| --- | --- | --- | --- | --- | --- |\n");
     md.push_str(&fits);
+    if !fit_numbers.is_empty() {
+        let dc = fit_numbers
+            .iter()
+            .map(|f| (f.0 - f.1).abs())
+            .fold(0.0, f64::max);
+        let (lo, hi) = fit_numbers
+            .iter()
+            .map(|f| f.2 - f.3)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+                (a.min(d), b.max(d))
+            });
+        let _ = writeln!(
+            md,
+            "\nchufa's intercepts lie within {dc:.1} kPa of the measured cohesions, with no cohesion in any contact: the measured 6.9–14.5 kPa need not be bonding (a liquid bridge at contact, 2πR*γ cos θ, is about 1 mN for these seeds, where a 10 kPa intercept needs about 0.5 N per contact). Its friction angles lie {lo:.1}° to {hi:.1}° above the measured ones: with the calibrated μs (0.55 for Jinong 1) the 9-sphere samples are too strong as σ grows, as in section 2."
+        );
+    }
     let colours = ["#1f77b4", "#ff7f0e", "#2ca02c"];
     let mut series: Vec<Series<'_>> = Vec::new();
     let mut measured_lines = Vec::new();
