@@ -303,7 +303,10 @@ mod tests {
         // β for e = 0.45: ln 0.45 = −0.798508, sqrt(0.637614 + 9.869604) = 3.241484 → −0.246340
         assert!((p.beta + 0.246_340).abs() < 1e-6, "{}", p.beta);
         assert!(Interaction::new(0.0, 0.5, 0.0).is_err());
-        assert!(Material::new(1e6, 0.5, 1000.0).is_ok(), "0.5 is Table 7's high level");
+        assert!(
+            Material::new(1e6, 0.5, 1000.0).is_ok(),
+            "0.5 is Table 7's high level"
+        );
         assert!(Material::new(1e6, 0.51, 1000.0).is_err());
         assert!(Material::new(1e6, -1.0, 1000.0).is_err());
     }
