@@ -511,6 +511,20 @@ const BULK_MATERIALS: &[Spec] = &[
         doc: "seed-box cohesion energy density (linear cohesion)",
     },
     Spec {
+        key: "seed_seed.adhesion_j_m2",
+        unit: "J/m2",
+        default: "0",
+        kind: number(0.0, false, 1e4, false),
+        doc: "seed-seed work of adhesion (constant pull-off 3/2 pi G R*, simplified JKR; an effect the paper's model lacks)",
+    },
+    Spec {
+        key: "seed_box.adhesion_j_m2",
+        unit: "J/m2",
+        default: "0",
+        kind: number(0.0, false, 1e4, false),
+        doc: "seed-box work of adhesion",
+    },
+    Spec {
         key: "box",
         unit: "",
         default: "pmma",
@@ -1235,6 +1249,10 @@ fn effects_model(p: &std::collections::BTreeMap<String, params::Param>) -> Effec
         chufa_contact::LinearCohesion {
             particle_j_m3: params::number(p, "seed_seed.cohesion_j_m3").unwrap_or(0.0),
             wall_j_m3: params::number(p, "seed_box.cohesion_j_m3").unwrap_or(0.0),
+        },
+        chufa_contact::ConstantAdhesion {
+            particle_j_m2: params::number(p, "seed_seed.adhesion_j_m2").unwrap_or(0.0),
+            wall_j_m2: params::number(p, "seed_box.adhesion_j_m2").unwrap_or(0.0),
         },
     )
 }

@@ -54,3 +54,48 @@ impl ContactModel for LinearCohesion {
         out.normal -= Self::force_n(k, g.eff_radius, g.overlap);
     }
 }
+
+/// Adhesion of constant strength while in contact: the JKR pull-off force F = 3/2 π Γ R*
+/// (Γ the work of adhesion, J/m²; "simplified JKR"). Unlike [`LinearCohesion`] it does not grow
+/// with the overlap, so in a shear test it lifts the yield locus by an intercept instead of
+/// steepening it: the signature of true cohesion.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ConstantAdhesion {
+    /// Work of adhesion of particle–particle contacts, J/m² (0: off).
+    pub particle_j_m2: f64,
+    /// Work of adhesion of particle–wall contacts, J/m² (0: off).
+    pub wall_j_m2: f64,
+}
+
+impl ConstantAdhesion {
+    /// The pull-off force of a contact of effective radius `r_eff`, N.
+    #[inline(always)]
+    pub fn force_n(gamma: f64, r_eff: f64) -> f64 {
+        1.5 * core::f64::consts::PI * gamma * r_eff
+    }
+}
+
+impl ContactModel for ConstantAdhesion {
+    fn capabilities(&self) -> Capabilities {
+        Capabilities::default()
+    }
+
+    #[inline(always)]
+    fn force(
+        &self,
+        g: &ContactGeometry,
+        _p: &PairParams,
+        _h: &mut History,
+        out: &mut ContactForce,
+    ) {
+        let gamma = if g.wall {
+            self.wall_j_m2
+        } else {
+            self.particle_j_m2
+        };
+        if gamma == 0.0 || g.overlap <= 0.0 {
+            return;
+        }
+        out.normal -= Self::force_n(gamma, g.eff_radius);
+    }
+}

@@ -6,7 +6,8 @@
 //!   (paper eq. 12).
 //! - [`Epsd`]: elastic–plastic spring–dashpot rolling resistance (Ai et al. 2011, model type C).
 //! - [`PerPairRolling`]: picks one of the two per material pair.
-//! - [`LinearCohesion`]: EDEM's linear cohesion, an effect the paper's model lacks.
+//! - [`LinearCohesion`] (EDEM's linear cohesion) and [`ConstantAdhesion`] (simplified JKR):
+//!   effects the paper's model lacks.
 //! - [`materials`]: the paper's materials and pair values.
 //!
 //! Models compose as tuples: `(HertzMindlin, ConstantTorque)` is the paper's model.
@@ -15,7 +16,7 @@
 pub mod cohesion;
 pub mod materials;
 
-pub use cohesion::LinearCohesion;
+pub use cohesion::{ConstantAdhesion, LinearCohesion};
 
 use chufa_core::glam::DVec3;
 use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, History, PairParams};
@@ -265,4 +266,9 @@ pub type PaperModel = (HertzMindlin, ConstantTorque);
 
 /// The paper's model with the effects chufa can switch on at run time (all off by default, when
 /// it computes exactly what [`PaperModel`] does).
-pub type EffectsModel = (HertzMindlin, ConstantTorque, LinearCohesion);
+pub type EffectsModel = (
+    HertzMindlin,
+    ConstantTorque,
+    LinearCohesion,
+    ConstantAdhesion,
+);
