@@ -569,6 +569,53 @@ fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     Ok(())
 }
 
+fn profiles_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
+    md.push_str("## 5. Fast against paper profile, bulk rigs at CI size\n\n");
+    md.push_str("Equivalent spheres of Jinong 1 in smaller boxes (direct shear at 100 kPa sheared 8 mm, a 60 mm pile, a 50 × 50 × 45 mm bulk density box), each run with the fast profile (0.3 of the Rayleigh step, quasi-static rates raised to an inertial number of 5e-4, phases ended by the kinetic-energy criterion) and with the paper's (5e-7 s, 0.002 m/s, loading at 2 s and shearing from 2.5 s), the same seeds for both. The issue asks agreement within 5 %; the last column says whether the difference is also inside the pour-to-pour noise (|difference| below twice its standard error).\n\n");
+    md.push_str("| rig | output | fast (mean ± sd) | paper (mean ± sd) | difference | inside the noise |\n| --- | --- | --- | --- | --- | --- |\n");
+    let rigs: [(&str, Vec<String>, &[&str]); 3] = [
+        (
+            "direct-shear",
+            vec!["normal_stress_kpa=100".into(), "shear_displacement_mm=8".into()],
+            &["max_shear_stress_kpa", "residual_shear_stress_kpa"],
+        ),
+        ("pile", vec!["box_mm=60".into()], &["angle_of_repose_deg", "mass_in_box_g"]),
+        (
+            "bulk-density",
+            vec!["box_length_mm=50".into(), "box_height_mm=45".into()],
+            &["bulk_density_kg_m3"],
+        ),
+    ];
+    for (rig, set, keys) in &rigs {
+        let mut specs = Vec::new();
+        for profile in ["fast", "paper"] {
+            for seed in 1..=c.a.seeds {
+                let mut s = c.case(rig, "jinong1", 1, seed, set);
+                s.profile = profile.into();
+                specs.push(s);
+            }
+        }
+        let r = c.run(&specs)?;
+        let n = c.a.seeds as usize;
+        for key in keys.iter() {
+            let get = |part: &[Option<Value>]| -> Vec<f64> {
+                part.iter().filter_map(|x| output(x, key)).collect()
+            };
+            let (f, p) = (get(&r[..n]), get(&r[n..]));
+            let ((fm, fsd), (pm, psd)) = (mean_sd(&f), mean_sd(&p));
+            let se = (fsd * fsd / f.len().max(1) as f64 + psd * psd / p.len().max(1) as f64).sqrt();
+            let _ = writeln!(
+                md,
+                "| {rig} | {key} | {fm:.2} ± {fsd:.2} | {pm:.2} ± {psd:.2} | {:+.1} % | {} |",
+                100.0 * (fm - pm) / pm,
+                if (fm - pm).abs() <= 2.0 * se { "yes" } else { "no" }
+            );
+        }
+    }
+    md.push('\n');
+    Ok(())
+}
+
 /// Run `chufa validate`.
 pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
     let plots = a
@@ -596,6 +643,7 @@ pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
     table10_section(&c, &mut md, &plots)?;
     table6_section(&c, &mut md, &plots)?;
     bulk_section(&c, &mut md)?;
+    profiles_section(&c, &mut md)?;
     let _ = writeln!(
         md,
         "---\nThis call took {:.0} s of wall time (cached cases cost nothing).",
