@@ -60,6 +60,97 @@ pub struct WallProximity {
 }
 
 impl WallShape {
+    /// Check the geometry: finite, unit normals and axes, non-negative extents, a ring's inner
+    /// radius below its outer one.
+    pub fn check(&self) -> Result<(), crate::error::ParamError> {
+        use crate::error::check;
+        let unit = |field: &'static str, v: DVec3| {
+            check(
+                field,
+                v.length(),
+                v.is_finite() && (v.length() - 1.0).abs() < 1e-9,
+                "a unit vector",
+            )
+        };
+        let point =
+            |field: &'static str, v: DVec3| check(field, v.x, v.is_finite(), "finite coordinates");
+        match *self {
+            WallShape::Plane { point: p, normal } => {
+                point("plane point", p)?;
+                unit("plane normal", normal).map(drop)
+            }
+            WallShape::Rectangle {
+                center,
+                normal,
+                u,
+                half_extents,
+            } => {
+                point("rectangle center", center)?;
+                unit("rectangle normal", normal)?;
+                unit("rectangle u", u)?;
+                check(
+                    "rectangle u . normal",
+                    u.dot(normal),
+                    u.dot(normal).abs() < 1e-9,
+                    "0 (u in the plane)",
+                )?;
+                for h in half_extents {
+                    check(
+                        "rectangle half extent",
+                        h,
+                        h >= 0.0 && h.is_finite(),
+                        "[0, inf) m",
+                    )?;
+                }
+                Ok(())
+            }
+            WallShape::Annulus {
+                center,
+                normal,
+                inner_radius,
+                outer_radius,
+            } => {
+                point("annulus center", center)?;
+                unit("annulus normal", normal)?;
+                check(
+                    "annulus inner radius",
+                    inner_radius,
+                    inner_radius >= 0.0 && inner_radius.is_finite(),
+                    "[0, inf) m",
+                )?;
+                check(
+                    "annulus outer radius",
+                    outer_radius,
+                    outer_radius >= inner_radius && outer_radius.is_finite(),
+                    "[inner radius, inf) m",
+                )
+                .map(drop)
+            }
+            WallShape::Cylinder {
+                center,
+                axis,
+                radius,
+                half_length,
+            } => {
+                point("cylinder center", center)?;
+                unit("cylinder axis", axis)?;
+                check(
+                    "cylinder radius",
+                    radius,
+                    radius > 0.0 && radius.is_finite(),
+                    "(0, inf) m",
+                )?;
+                check(
+                    "cylinder half length",
+                    half_length,
+                    half_length >= 0.0 && half_length.is_finite(),
+                    "[0, inf) m",
+                )
+                .map(drop)
+            }
+        }
+    }
+
     /// Proximity of a point, or `None` when the point cannot touch this wall (beyond a cylinder's
     /// ends, or more than `reach` behind a plane).
     #[inline]

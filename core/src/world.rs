@@ -581,8 +581,9 @@ impl<'a> World<'a> {
             [body.first_sphere as usize..(body.first_sphere + body.sphere_count) as usize]
     }
 
-    /// Add a wall; returns its index.
+    /// Add a wall; returns its index. Its geometry is checked ([`crate::WallShape::check`]).
     pub fn add_wall(&mut self, wall: Wall) -> Result<u16, Error> {
+        wall.shape.check()?;
         if wall.material as usize >= self.materials.len() {
             return Err(Error::UnknownMaterial {
                 index: wall.material as usize,

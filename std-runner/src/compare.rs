@@ -300,8 +300,10 @@ pub struct Comparison {
     pub rmse: f64,
     /// Σ z² / rows.
     pub chi2_per_dof: f64,
-    /// Rows with |z| > 2.
+    /// Rows with |z| > 2 (or without a prediction).
     pub failures: usize,
+    /// Rows whose simulations all failed (left out of the totals).
+    pub missing: usize,
 }
 
 /// Simulate `model` at every measurement's condition and compare.
@@ -311,7 +313,12 @@ pub fn compare(
     store: &Path,
     jobs: usize,
 ) -> Result<Comparison, String> {
-    let reps = model.replicates.unwrap_or(3).max(1);
+    let reps = model.replicates.unwrap_or(3);
+    if reps < 2 {
+        return Err(format!(
+            "replicates = {reps}: at least 2 seeds per condition are needed for the predicted sd"
+        ));
+    }
     let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
     let mut specs = Vec::new();
     for m in meas {
@@ -346,7 +353,12 @@ pub fn compare(
         } else {
             0.0
         };
-        let z = (mean - m.mean) / (m.sd * m.sd / m.n + sd * sd / k.max(1.0)).sqrt();
+        // z tests the two means: their difference over the combined standard error.
+        let z = if vals.is_empty() {
+            f64::NAN
+        } else {
+            (mean - m.mean) / (m.sd * m.sd / m.n + sd * sd / k).sqrt()
+        };
         rows.push(Row {
             rig: m.rig.clone(),
             variety: m.variety.clone(),
@@ -358,24 +370,28 @@ pub fn compare(
             fails: z.is_nan() || z.abs() > 2.0,
         });
     }
-    let n = rows.len() as f64;
-    let rmse = (meas
+    // Totals over the rows that have predictions; rows whose every replicate failed are
+    // counted apart, never folded in as NaN.
+    let have: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].z.is_finite()).collect();
+    let n = have.len() as f64;
+    let rmse = (have
         .iter()
-        .zip(&rows)
-        .map(|(m, r)| {
-            let p = r.predicted["mean"].as_f64().unwrap_or(f64::NAN);
-            ((p - m.mean) / m.sd).powi(2)
+        .map(|&i| {
+            let p = rows[i].predicted["mean"].as_f64().unwrap_or(f64::NAN);
+            ((p - meas[i].mean) / meas[i].sd).powi(2)
         })
         .sum::<f64>()
         / n)
         .sqrt();
-    let chi2 = rows.iter().map(|r| r.z * r.z).sum::<f64>() / n;
+    let chi2 = have.iter().map(|&i| rows[i].z * rows[i].z).sum::<f64>() / n;
     let failures = rows.iter().filter(|r| r.fails).count();
+    let missing = rows.len() - have.len();
     Ok(Comparison {
         rows,
         rmse,
         chi2_per_dof: chi2,
         failures,
+        missing,
     })
 }
 
@@ -460,12 +476,22 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
     if let Some(dir) = &a.plot {
         plots(&c, dir)?;
     }
+    let code = if c.missing > 0 {
+        eprintln!(
+            "error: {} of {} rows have no prediction (every simulation of them failed; see above)",
+            c.missing,
+            c.rows.len()
+        );
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    };
     if a.json {
         crate::outln!(
             "{}",
             serde_json::to_string_pretty(&c).expect("serialisable")
         );
-        return Ok(ExitCode::SUCCESS);
+        return Ok(code);
     }
     let mut s = String::new();
     let _ = writeln!(
@@ -503,5 +529,5 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         c.rows.len()
     );
     crate::out!("{s}");
-    Ok(ExitCode::SUCCESS)
+    Ok(code)
 }

@@ -33,7 +33,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a rig (default: free-fall of Jinong 1 on steel).
+    /// Run a rig (default: direct shear of Jinong 1, 9 spheres, 200 kPa).
     Run(RunArgs),
     /// List the rigs with their parameters, defaults, units and outputs.
     Rigs {
@@ -159,8 +159,9 @@ struct RunArgs {
     /// Default: 9 for direct-shear (the paper's calibration model), 1 for the others.
     #[arg(long)]
     spheres: Option<usize>,
-    /// Time step and rates: `paper` (5e-7 s as the paper) or `fast` (0.1 of the smallest
-    /// sphere's Rayleigh time step).
+    /// Time step and rates: `paper` (5e-7 s and the paper's speeds and durations) or `fast`
+    /// (a fraction of the smallest sphere's Rayleigh step: 0.05 free fall and pendulum, 0.1
+    /// incline, 0.3 bulk rigs; quasi-static rates raised to an inertial number of 5e-4).
     #[arg(long, value_enum, default_value_t = ProfileArg::Fast)]
     profile: ProfileArg,
     /// Random seed (the seed's release orientation for multi-sphere models).
@@ -590,7 +591,7 @@ const PILE_OWN: &[Spec] = &[
         key: "box_mm",
         unit: "mm",
         default: "120",
-        kind: number(10.0, false, 2000.0, false),
+        kind: number(10.0, false, 500.0, false),
         doc: "inner side of the cubic PMMA box (Section 6.1: 120)",
     },
     Spec {
@@ -617,14 +618,14 @@ const BULK_OWN: &[Spec] = &[
         key: "box_length_mm",
         unit: "mm",
         default: "75",
-        kind: number(10.0, false, 2000.0, false),
+        kind: number(10.0, false, 500.0, false),
         doc: "inner length and width of the PMMA box (Section 6.2: 75)",
     },
     Spec {
         key: "box_height_mm",
         unit: "mm",
         default: "65",
-        kind: number(10.0, false, 2000.0, false),
+        kind: number(10.0, false, 500.0, false),
         doc: "inner height of the box (Section 6.2: 65)",
     },
     Spec {
@@ -889,6 +890,19 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
                 .is_some_and(|(_, v)| v.contains(','))
         })
         .collect();
+    let mut keys: Vec<&str> = a
+        .set
+        .iter()
+        .filter_map(|kv| kv.split_once('='))
+        .map(|(k, _)| k.trim())
+        .collect();
+    keys.sort_unstable();
+    if let Some(w) = keys.windows(2).find(|w| w[0] == w[1]) {
+        return Err(BadInput(format!(
+            "--set {}: given more than once (give one value, or one list V1,V2,...)",
+            w[0]
+        )));
+    }
     if lists.len() > 1 {
         return Err(BadInput(format!(
             "--set: only one parameter can take a list of values (given: {})",
@@ -906,7 +920,18 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         None => cases.push((None, a.set.clone())),
         Some(&i) => {
             let (key, list) = a.set[i].split_once('=').expect("filtered above");
-            for v in list.split(',').map(str::trim) {
+            let values: Vec<&str> = list.split(',').map(str::trim).collect();
+            if let Some(v) = values
+                .iter()
+                .enumerate()
+                .find(|(k, v)| values[..*k].contains(v))
+            {
+                return Err(BadInput(format!(
+                    "--set {key}: the value {} is listed twice",
+                    v.1
+                )));
+            }
+            for v in values {
                 let mut sets = a.set.clone();
                 sets[i] = format!("{key}={v}");
                 cases.push((Some((key.trim().to_string(), v.to_string())), sets));
@@ -1425,6 +1450,29 @@ fn drive(
             None => eprintln!("interrupted at step {step} (no --out DIR, so no checkpoint)"),
         }
         return Ok((ExitCode::from(130), None));
+    }
+    // A rig that stopped before its end (the runaway guard `max_steps`, or a phase that could
+    // not finish) has outputs missing: that is a failed run, never a result.
+    if ff.phase() != "done" {
+        let missing: Vec<&str> = ff
+            .outputs()
+            .iter()
+            .filter(|o| ff.output(o.key).is_none())
+            .map(|o| o.key)
+            .collect();
+        eprintln!(
+            "error: {} did not finish: it stopped in phase {:?} at step {} (t = {:.4} s; the phase ran out of its step limit or cannot go on); missing outputs: {}",
+            ff.name(),
+            ff.phase(),
+            out.steps,
+            out.simulated_time_s,
+            if missing.is_empty() {
+                "none".to_string()
+            } else {
+                missing.join(", ")
+            }
+        );
+        return Ok((ExitCode::from(3), None));
     }
     let get = |k: &str| {
         out.outputs

@@ -576,10 +576,17 @@ fn profiles_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     let rigs: [(&str, Vec<String>, &[&str]); 3] = [
         (
             "direct-shear",
-            vec!["normal_stress_kpa=100".into(), "shear_displacement_mm=8".into()],
+            vec![
+                "normal_stress_kpa=100".into(),
+                "shear_displacement_mm=8".into(),
+            ],
             &["max_shear_stress_kpa", "residual_shear_stress_kpa"],
         ),
-        ("pile", vec!["box_mm=60".into()], &["angle_of_repose_deg", "mass_in_box_g"]),
+        (
+            "pile",
+            vec!["box_mm=60".into()],
+            &["angle_of_repose_deg", "mass_in_box_g"],
+        ),
         (
             "bulk-density",
             vec!["box_length_mm=50".into(), "box_height_mm=45".into()],
@@ -608,7 +615,11 @@ fn profiles_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 md,
                 "| {rig} | {key} | {fm:.2} ± {fsd:.2} | {pm:.2} ± {psd:.2} | {:+.1} % | {} |",
                 100.0 * (fm - pm) / pm,
-                if (fm - pm).abs() <= 2.0 * se { "yes" } else { "no" }
+                if (fm - pm).abs() <= 2.0 * se {
+                    "yes"
+                } else {
+                    "no"
+                }
             );
         }
     }

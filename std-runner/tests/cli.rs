@@ -433,6 +433,25 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             vec!["run", "direct-shear", "--set", "normal_stress_kpa=50,-100"],
             "normal_stress_kpa = -100",
         ),
+        (
+            vec![
+                "run",
+                "direct-shear",
+                "--set",
+                "normal_stress_kpa=100,200",
+                "--set",
+                "normal_stress_kpa=150",
+            ],
+            "given more than once",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "normal_stress_kpa=100,100"],
+            "listed twice",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "shear_displacement_mm=0.2"],
+            "shear_displacement_mm",
+        ),
     ] {
         let out = chufa().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -501,4 +520,33 @@ fn pendulum_and_incline_run_from_the_command_line() {
     let mu = j["outputs"]["friction_coefficient"].as_f64().unwrap();
     assert!((mu - 0.40).abs() < 0.03 * 0.40, "{mu}");
     assert_eq!(j["parameters"]["plate"]["value"], "steel");
+}
+
+#[test]
+fn a_run_that_cannot_finish_exits_3_naming_its_phase() {
+    // 8 g of seeds settle below the shear plane (10 mm): nothing to shear. Never a result.
+    let out = chufa()
+        .args([
+            "run",
+            "direct-shear",
+            "--spheres",
+            "1",
+            "--json",
+            "--set",
+            "sample_mass_g=8",
+            "--set",
+            "shear_displacement_mm=1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("did not finish") && err.contains("below the shear plane"),
+        "{err}"
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "no JSON for a run that did not finish"
+    );
 }

@@ -29,7 +29,7 @@ fn compare_finds_the_row_the_model_misses() {
     )
     .unwrap();
     let model = d.join("model.toml");
-    std::fs::write(&model, "replicates = 1\n").unwrap();
+    std::fs::write(&model, "replicates = 2\n").unwrap();
     let out = chufa()
         .args(["compare"])
         .arg(&meas)

@@ -218,6 +218,23 @@ fn annulus_wall_is_a_flat_ring_with_rounded_edges() {
     assert!((hole.distance - (0.002f64).hypot(0.0015)).abs() < 1e-15);
     let outside = ring.proximity(DVec3::new(0.0, -0.053, 0.004), 1.0).unwrap();
     assert!((outside.distance - 0.005).abs() < 1e-15);
+    // Geometry is checked when a wall is added: a ring whose hole is wider than itself, a
+    // normal that is not a unit vector.
+    let bad_ring = WallShape::Annulus {
+        center: DVec3::ZERO,
+        normal: DVec3::Z,
+        inner_radius: 0.05,
+        outer_radius: 0.03,
+    };
+    assert_eq!(bad_ring.check().unwrap_err().field, "annulus outer radius");
+    let tilted = WallShape::Annulus {
+        center: DVec3::ZERO,
+        normal: DVec3::new(0.0, 0.0, 2.0),
+        inner_radius: 0.03,
+        outer_radius: 0.05,
+    };
+    assert_eq!(tilted.check().unwrap_err().field, "annulus normal");
+    assert!(ring.check().is_ok());
 }
 
 /// An open PMMA box of Jinong 1 spheres with seed–seed friction `mu` and rolling friction

@@ -16,6 +16,8 @@ use chufa_core::{
     Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World, WorldConfig,
 };
 
+/// Most seeds an open box is filled with.
+pub const MAX_SEEDS: usize = 200_000;
 /// Depth of the catch floor below the box bottom, m.
 pub const SINK_DEPTH_M: f64 = 0.05;
 /// Rest criterion: the one of the direct shear.
@@ -94,11 +96,11 @@ impl OpenBox {
                 range,
             })
         };
-        if !(size.min_element() >= 4.0 * reach && size.max_element() <= 2.0) {
+        if !(size.min_element() >= 4.0 * reach && size.max_element() <= 0.5) {
             return bad(
-                "box_mm (smallest side)",
+                "box size (smallest side, mm)",
                 size.min_element() * 1e3,
-                "at least four seed reaches, at most 2000 mm",
+                "at least four seed reaches (about 24 mm for the tiger nuts), at most 500 mm",
             );
         }
         if !(scraper_speed_m_s > 0.0 && scraper_speed_m_s <= 20.0) {
@@ -115,7 +117,14 @@ impl OpenBox {
                 "at least 10 seeds, at most 2 box volumes of solid seed",
             );
         }
-        let n_seeds = pour.count_for_mass(pour_mass_kg, 1_000_000);
+        let n_seeds = pour.count_for_mass(pour_mass_kg, MAX_SEEDS);
+        if n_seeds == MAX_SEEDS {
+            return bad(
+                "fill_solid_fraction",
+                pour_mass_kg / (rho * vol),
+                "at most 200,000 seeds: a smaller box or fill",
+            );
+        }
         Ok(OpenBox {
             materials,
             box_material,

@@ -231,6 +231,7 @@ const FILL: u8 = 0;
 const LOAD: u8 = 1;
 const SHEAR: u8 = 2;
 const DONE: u8 = 3;
+const TOO_LOW: u8 = 4;
 
 impl DirectShear {
     /// A test; checks every parameter against the box and the seeds.
@@ -266,11 +267,11 @@ impl DirectShear {
         if !(shear_speed_m_s > 0.0 && shear_speed_m_s <= 1.0) {
             return bad("shear_speed_m_s", shear_speed_m_s, "(0, 1] m/s");
         }
-        if !(shear_displacement_m > 0.0 && shear_displacement_m <= 0.4 * diameter_m) {
+        if !(shear_displacement_m >= 4.0 * WINDOW_M && shear_displacement_m <= 0.4 * diameter_m) {
             return bad(
                 "shear_displacement_mm",
                 shear_displacement_m * 1e3,
-                "(0, 24.7] mm (40 % of the diameter)",
+                "[1, 24.7] mm (four 0.25 mm windows to 40 % of the diameter)",
             );
         }
         if 4.0 * reach > diameter_m {
@@ -436,13 +437,20 @@ impl DirectShear {
     }
 
     fn start_shear(&mut self, world: &mut World<'_>) {
+        self.st.sample_height = Self::plate_height(world);
+        // A sample that does not reach half a seed above the shear plane has nothing to shear
+        // (the defaults load to 15-18 mm, 5-8 mm above it).
+        if self.st.sample_height < 0.5 * (self.height_m + self.seed_diameter()) {
+            self.st.phase = TOO_LOW;
+            return;
+        }
         let v = DVec3::new(self.shear_speed_m_s, 0.0, 0.0);
         for k in [BOTTOM, LOWER_RING, LOWER_FLANGE] {
             world.set_wall_motion(k, v, DVec3::ZERO);
         }
         self.st.phase = SHEAR;
         self.st.phase_start_s = world.time();
-        self.st.sample_height = Self::plate_height(world);
+        self.st.max_tau = f64::NEG_INFINITY;
     }
 
     fn measure(&mut self, world: &World<'_>) {
@@ -587,10 +595,14 @@ impl Rig for DirectShear {
         Control::Continue
     }
     fn output(&self, key: &str) -> Option<f64> {
-        let shearing = self.st.phase >= SHEAR;
+        let shearing = self.st.phase == SHEAR || self.st.phase == DONE;
         match key {
-            "max_shear_stress_kpa" if shearing => Some(self.st.max_tau * 1e-3),
-            "shear_displacement_at_max_mm" if shearing => Some(self.st.disp_at_max * 1e3),
+            "max_shear_stress_kpa" if shearing && self.st.max_tau.is_finite() => {
+                Some(self.st.max_tau * 1e-3)
+            }
+            "shear_displacement_at_max_mm" if shearing && self.st.max_tau.is_finite() => {
+                Some(self.st.disp_at_max * 1e3)
+            }
             "normal_stress_kpa" if self.st.sigma_n > 0.0 => {
                 Some(self.st.sigma_sum / self.st.sigma_n * 1e-3)
             }
@@ -609,6 +621,7 @@ impl Rig for DirectShear {
             FILL => "pour",
             LOAD => "load",
             SHEAR => "shear",
+            TOO_LOW => "sample below the shear plane (add seeds: sample_mass_g)",
             _ => "done",
         }
     }

@@ -115,7 +115,7 @@ impl Pour {
         }
     }
 
-    /// Seed `i`'s orientation: uniform random (Shoemake), from the stream after the size draw.
+    /// Seed `i`'s orientation: uniform random (Shoemake), from its own stream.
     pub fn orientation(&self, i: usize) -> DQuat {
         let mut r = self.stream(i ^ 0x5EED_0000_0000);
         let (u1, u2, u3) = (r.uniform(), r.uniform(), r.uniform());
@@ -150,7 +150,8 @@ impl Pour {
         }
     }
 
-    /// How many seeds make up `mass_kg` (the first count whose total reaches it), at most `max`.
+    /// How many seeds make up `mass_kg` (the first count whose total reaches it), at most `max`
+    /// (callers treat `max` as "too many").
     pub fn count_for_mass(&self, mass_kg: f64, max: usize) -> usize {
         let mut total = 0.0;
         for i in 0..max {
@@ -191,7 +192,9 @@ impl Pour {
         r * libm::cbrt((1.0 - TRUNCATE_SD * self.cv_volume).max(0.05))
     }
 
-    /// Lattice pitch of the pouring column, m: seeds never touch at creation.
+    /// Lattice pitch of the pouring column, m. With the ±5 % jitter of [`Pour::fill`] a few
+    /// neighbours can start overlapping (a 2,600-seed pile: 4–15 pairs, at most 7.7 % of a
+    /// radius); they are pushed apart in the first steps, long before the column lands.
     pub fn pitch(&self) -> f64 {
         2.05 * self.reach()
     }
