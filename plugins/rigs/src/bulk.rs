@@ -400,6 +400,23 @@ fn phase_name(p: u8) -> &'static str {
     }
 }
 
+/// The `Rig` methods both open-box rigs share: materials, world settings and capacity come
+/// from the box and its seeds.
+macro_rules! open_box_rig {
+    () => {
+        fn materials(&self) -> Result<MaterialTable, Error> {
+            Ok(self.open_box.materials.clone())
+        }
+        fn config(&self) -> WorldConfig {
+            self.open_box.config()
+        }
+        fn capacity(&self) -> (usize, usize) {
+            let n = self.open_box.n_seeds;
+            (n, n * self.open_box.pour.template.spheres.len())
+        }
+    };
+}
+
 impl Rig for BulkDensity {
     fn name(&self) -> &'static str {
         "bulk-density"
@@ -407,16 +424,7 @@ impl Rig for BulkDensity {
     fn outputs(&self) -> &'static [OutputSpec] {
         BULK_OUTPUTS
     }
-    fn materials(&self) -> Result<MaterialTable, Error> {
-        Ok(self.open_box.materials.clone())
-    }
-    fn config(&self) -> WorldConfig {
-        self.open_box.config()
-    }
-    fn capacity(&self) -> (usize, usize) {
-        let n = self.open_box.n_seeds;
-        (n, n * self.open_box.pour.template.spheres.len())
-    }
+    open_box_rig!();
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
         self.phase = POUR;
         self.since = 0.0;
@@ -634,16 +642,7 @@ impl Rig for Pile {
     fn outputs(&self) -> &'static [OutputSpec] {
         PILE_OUTPUTS
     }
-    fn materials(&self) -> Result<MaterialTable, Error> {
-        Ok(self.open_box.materials.clone())
-    }
-    fn config(&self) -> WorldConfig {
-        self.open_box.config()
-    }
-    fn capacity(&self) -> (usize, usize) {
-        let n = self.open_box.n_seeds;
-        (n, n * self.open_box.pour.template.spheres.len())
-    }
+    open_box_rig!();
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
         self.phase = POUR;
         self.since = 0.0;
