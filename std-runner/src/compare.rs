@@ -236,7 +236,16 @@ pub fn read_measurements(
             line,
             rig,
             variety: at("variety").map(|c| c.1.to_string()).unwrap_or_default(),
-            spheres: num("spheres")?.map(|x| x as usize),
+            spheres: match num("spheres")? {
+                None => None,
+                Some(x) if (1.0..=16.0).contains(&x) && x.fract() == 0.0 => Some(x as usize),
+                Some(x) => {
+                    return Err(format!(
+                        "{file}: line {line}, column {} (spheres): {x} is not a sphere count (1 to 16)",
+                        idx("spheres").unwrap_or(0) + 1
+                    ));
+                }
+            },
             conditions,
             quantity,
             mean,

@@ -29,8 +29,8 @@ pub struct ValidateArgs {
     /// Cases at a time.
     #[arg(long, default_value_t = 2)]
     pub jobs: usize,
-    /// Seeds per point.
-    #[arg(long, default_value_t = 3)]
+    /// Seeds per point (at least 1; 3 gives a mean ± sd).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
     pub seeds: u64,
     /// CI size: the equivalent sphere instead of 9-sphere seeds and 8 mm of shear.
     #[arg(long)]
