@@ -59,6 +59,25 @@ pub struct WallProximity {
     pub distance: f64,
 }
 
+impl WallProximity {
+    /// The proximity of `p` to the closest point `closest` of a flat, two-sided wall with unit
+    /// `normal`, `p` lying at height `h` over its plane: along the offset, or (in the surface) to
+    /// the side of the plane `p` is on. `size` scales the "in the surface" tolerance.
+    #[inline]
+    fn to_flat(p: DVec3, closest: DVec3, normal: DVec3, h: f64, size: f64) -> Self {
+        let off = p - closest;
+        let distance = off.length();
+        let normal = if distance > 1e-12 * size {
+            off / distance
+        } else if h >= 0.0 {
+            normal
+        } else {
+            -normal
+        };
+        WallProximity { normal, distance }
+    }
+}
+
 impl WallShape {
     /// Check the geometry: finite, unit normals and axes, non-negative extents, a ring's inner
     /// radius below its outer one.
@@ -171,20 +190,13 @@ impl WallShape {
                 let a = d.dot(u).clamp(-half_extents[0], half_extents[0]);
                 let b = d.dot(v).clamp(-half_extents[1], half_extents[1]);
                 let closest = center + a * u + b * v;
-                let off = p - closest;
-                let dist = off.length();
-                let h = d.dot(normal);
-                let n = if dist > 1e-12 * (half_extents[0] + half_extents[1]) {
-                    off / dist
-                } else if h >= 0.0 {
-                    normal
-                } else {
-                    -normal
-                };
-                Some(WallProximity {
-                    normal: n,
-                    distance: dist,
-                })
+                Some(WallProximity::to_flat(
+                    p,
+                    closest,
+                    normal,
+                    d.dot(normal),
+                    half_extents[0] + half_extents[1],
+                ))
             }
             WallShape::Annulus {
                 center,
@@ -204,19 +216,7 @@ impl WallShape {
                     normal.any_orthonormal_vector()
                 };
                 let closest = center + dir * rho.clamp(inner_radius, outer_radius);
-                let off = p - closest;
-                let dist = off.length();
-                let n = if dist > 1e-12 * outer_radius {
-                    off / dist
-                } else if h >= 0.0 {
-                    normal
-                } else {
-                    -normal
-                };
-                Some(WallProximity {
-                    normal: n,
-                    distance: dist,
-                })
+                Some(WallProximity::to_flat(p, closest, normal, h, outer_radius))
             }
             WallShape::Cylinder {
                 center,

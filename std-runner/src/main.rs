@@ -336,6 +336,24 @@ const fn number(min: f64, open_min: bool, max: f64, open_max: bool) -> Kind {
     }
 }
 
+/// The plate of the single-seed rigs.
+const PLATE: Spec = Spec {
+    key: "plate",
+    unit: "",
+    default: "steel",
+    kind: Kind::Choice(&["steel", "pmma", "copper"]),
+    doc: "plate material",
+};
+
+/// The time step of the single-seed rigs.
+const SEED_DT: Spec = Spec {
+    key: "dt_s",
+    unit: "s",
+    default: "auto",
+    kind: number(0.0, true, 1e-3, false),
+    doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
+};
+
 /// The free-fall rig's parameters.
 const FREE_FALL: &[Spec] = &[
     Spec {
@@ -345,20 +363,8 @@ const FREE_FALL: &[Spec] = &[
         kind: number(0.0, true, 5000.0, false),
         doc: "release height of the seed's lowest point above the plate",
     },
-    Spec {
-        key: "plate",
-        unit: "",
-        default: "steel",
-        kind: Kind::Choice(&["steel", "pmma", "copper"]),
-        doc: "plate material",
-    },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
-    },
+    PLATE,
+    SEED_DT,
     Spec {
         key: "seed_plate.restitution",
         unit: "1",
@@ -398,24 +404,12 @@ const PENDULUM: &[Spec] = &[
         kind: number(0.0, true, 2000.0, false),
         doc: "release height of seed No. 1 (the paper does not give it)",
     },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
-    },
+    SEED_DT,
 ];
 
 /// The incline rig's parameters.
 const INCLINE: &[Spec] = &[
-    Spec {
-        key: "plate",
-        unit: "",
-        default: "steel",
-        kind: Kind::Choice(&["steel", "pmma", "copper"]),
-        doc: "plate material",
-    },
+    PLATE,
     Spec {
         key: "tilt_rate_deg_s",
         unit: "deg/s",
@@ -430,13 +424,7 @@ const INCLINE: &[Spec] = &[
         kind: number(0.0, false, 80.0, true),
         doc: "tilt at the start",
     },
-    Spec {
-        key: "dt_s",
-        unit: "s",
-        default: "auto",
-        kind: number(0.0, true, 1e-3, false),
-        doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
-    },
+    SEED_DT,
 ];
 
 /// Material keys of the bulk rigs (Table 7's factors by their `--set` names).
@@ -1174,7 +1162,12 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         // agreement with the paper's 5e-7 s is measured in tests/tests/bulk.rs.
         "direct-shear" => {
             let (mats, box_mat) = bulk_materials(variety, &req.params)?;
-            let pour = chufa_rigs::Pour::new(seed, volume_cv(variety), req.seed).map_err(bad)?;
+            let pour = chufa_rigs::Pour::new(
+                seed,
+                chufa_seeds::population::volume_cv(&variety.dimensions()),
+                req.seed,
+            )
+            .map_err(bad)?;
             let paper = req.profile == ProfileArg::Paper;
             let disp_mm = n("shear_displacement_mm").unwrap_or(19.0);
             let mass_kg = n("sample_mass_g").map_or_else(
@@ -1212,7 +1205,12 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         }
         "pile" | "bulk-density" => {
             let (mats, box_mat) = bulk_materials(variety, &req.params)?;
-            let pour = chufa_rigs::Pour::new(seed, volume_cv(variety), req.seed).map_err(bad)?;
+            let pour = chufa_rigs::Pour::new(
+                seed,
+                chufa_seeds::population::volume_cv(&variety.dimensions()),
+                req.seed,
+            )
+            .map_err(bad)?;
             smallest = pour.smallest_radius();
             let pile = req.rig == "pile";
             let size = if pile {
@@ -1280,13 +1278,6 @@ fn effects_model(p: &std::collections::BTreeMap<String, params::Param>) -> Effec
             wall_j_m2: params::number(p, "seed_box.adhesion_j_m2").unwrap_or(0.0),
         },
     )
-}
-
-/// Coefficient of variation of a variety's seed volume: Table 2's sds propagated as independent.
-fn volume_cv(v: &dyn Variety) -> f64 {
-    let d = v.dimensions();
-    let cv = |s: chufa_seeds::variety::SizeStat| s.sd_mm / s.mean_mm;
-    (cv(d.length).powi(2) + cv(d.width).powi(2) + cv(d.thickness).powi(2)).sqrt()
 }
 
 /// The calibrated material table of a variety (Table 11) with the bulk rigs' `--set` overrides,

@@ -212,6 +212,25 @@ pub fn spheres_vtp(world: &World<'_>) -> String {
     x
 }
 
+/// Append four corners; the polygon's point indices.
+fn quad_of(points: &mut Vec<DVec3>, corners: [DVec3; 4]) -> Vec<usize> {
+    let base = points.len();
+    points.extend(corners);
+    (base..base + 4).collect()
+}
+
+/// The 32 segments of a circle about `axis`: consecutive unit directions in its plane.
+fn ring_segments(axis: DVec3) -> impl Iterator<Item = (DVec3, DVec3)> {
+    const SEGMENTS: usize = 32;
+    let e1 = axis.any_orthonormal_vector();
+    let e2 = axis.cross(e1);
+    let dir = move |i: usize| {
+        let a = std::f64::consts::TAU * i as f64 / SEGMENTS as f64;
+        e1 * a.cos() + e2 * a.sin()
+    };
+    (0..SEGMENTS).map(move |i| (dir(i), dir(i + 1)))
+}
+
 /// Wall surfaces as XML PolyData polygons (planes drawn over the grid domain).
 pub fn walls_vtp(world: &World<'_>) -> String {
     let cfg = world.config();
@@ -220,9 +239,7 @@ pub fn walls_vtp(world: &World<'_>) -> String {
     let mut polys: Vec<Vec<usize>> = Vec::new();
     let mut wall_id: Vec<usize> = Vec::new();
     let quad = |points: &mut Vec<DVec3>, c: DVec3, u: DVec3, v: DVec3| -> Vec<usize> {
-        let base = points.len();
-        points.extend([c - u - v, c + u - v, c + u + v, c - u + v]);
-        (base..base + 4).collect()
+        quad_of(points, [c - u - v, c + u - v, c + u + v, c - u + v])
     };
     for (k, w) in world.walls().iter().enumerate() {
         match w.shape {
@@ -253,22 +270,16 @@ pub fn walls_vtp(world: &World<'_>) -> String {
                 inner_radius,
                 outer_radius,
             } => {
-                let e1 = normal.any_orthonormal_vector();
-                let e2 = normal.cross(e1);
-                let seg = 32;
-                for i in 0..seg {
-                    let a0 = std::f64::consts::TAU * i as f64 / seg as f64;
-                    let a1 = std::f64::consts::TAU * (i + 1) as f64 / seg as f64;
-                    let d0 = e1 * a0.cos() + e2 * a0.sin();
-                    let d1 = e1 * a1.cos() + e2 * a1.sin();
-                    let base = points.len();
-                    points.extend([
-                        center + d0 * inner_radius,
-                        center + d1 * inner_radius,
-                        center + d1 * outer_radius,
-                        center + d0 * outer_radius,
-                    ]);
-                    polys.push((base..base + 4).collect());
+                for (d0, d1) in ring_segments(normal) {
+                    polys.push(quad_of(
+                        &mut points,
+                        [
+                            center + d0 * inner_radius,
+                            center + d1 * inner_radius,
+                            center + d1 * outer_radius,
+                            center + d0 * outer_radius,
+                        ],
+                    ));
                     wall_id.push(k);
                 }
             }
@@ -278,23 +289,18 @@ pub fn walls_vtp(world: &World<'_>) -> String {
                 radius,
                 half_length,
             } => {
-                let e1 = axis.any_orthonormal_vector();
-                let e2 = axis.cross(e1);
-                let seg = 32;
-                for i in 0..seg {
-                    let a0 = std::f64::consts::TAU * i as f64 / seg as f64;
-                    let a1 = std::f64::consts::TAU * (i + 1) as f64 / seg as f64;
-                    let r0 = (e1 * a0.cos() + e2 * a0.sin()) * radius;
-                    let r1 = (e1 * a1.cos() + e2 * a1.sin()) * radius;
-                    let base = points.len();
-                    let h = axis * half_length;
-                    points.extend([
-                        center + r0 - h,
-                        center + r1 - h,
-                        center + r1 + h,
-                        center + r0 + h,
-                    ]);
-                    polys.push((base..base + 4).collect());
+                let h = axis * half_length;
+                for (d0, d1) in ring_segments(axis) {
+                    let (r0, r1) = (d0 * radius, d1 * radius);
+                    polys.push(quad_of(
+                        &mut points,
+                        [
+                            center + r0 - h,
+                            center + r1 - h,
+                            center + r1 + h,
+                            center + r0 + h,
+                        ],
+                    ));
                     wall_id.push(k);
                 }
             }

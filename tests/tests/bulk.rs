@@ -24,21 +24,29 @@ struct Sheared {
     escaped: usize,
 }
 
-/// A direct shear of Jinong 1 spheres at `sigma_kpa` with seed–seed friction `mu`, sheared 8 mm
-/// (the peak of these samples lies at 3–10 mm; CI size), fast profile.
-fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
+/// Jinong 1's calibrated table with seed–seed friction `mu` and rolling friction `mu_r`, its
+/// equivalent spheres poured with Table 2's volume spread (0.23), and the fast profile's step.
+fn jinong1_spheres(mu: f64, mu_r: f64, seed: u64) -> (chufa_core::MaterialTable, Pour, f64) {
     let v: &'static dyn Variety = &chufa_seeds::Jinong1;
     let mut mats = material_table(v, ParameterSet::Calibrated).unwrap();
     let ss = mats.interaction(SEED, SEED).unwrap();
     mats.set_pair(
         SEED,
         SEED,
-        Interaction::new(ss.restitution, mu, ss.rolling_friction).unwrap(),
+        Interaction::new(ss.restitution, mu, mu_r).unwrap(),
     )
     .unwrap();
-    let cv = 0.23; // Jinong 1's Table 2 sds propagated to the volume
-    let pour = Pour::new(sphere_seed(v), cv, seed).unwrap();
+    let pour = Pour::new(sphere_seed(v), 0.23, seed).unwrap();
     let dt = 0.3 * rayleigh_time_step(pour.smallest_radius(), mats.material(SEED).unwrap());
+    (mats, pour, dt)
+}
+
+/// A direct shear of Jinong 1 spheres at `sigma_kpa` with seed–seed friction `mu`, sheared 8 mm
+/// (the peak of these samples lies at 3–10 mm; CI size), fast profile.
+fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
+    let v: &'static dyn Variety = &chufa_seeds::Jinong1;
+    // The calibrated rolling friction, 0.05 (Table 11).
+    let (mats, pour, dt) = jinong1_spheres(mu, 0.05, seed);
     let mass = DirectShear::default_sample_mass(v.density_kg_m3());
     let mut rig = DirectShear::new(
         v,
@@ -241,16 +249,7 @@ fn annulus_wall_is_a_flat_ring_with_rounded_edges() {
 /// `mu_r`, fast profile.
 fn open_box(size: DVec3, fill: f64, mu: f64, mu_r: f64, seed: u64) -> chufa_rigs::OpenBox {
     let v: &'static dyn Variety = &chufa_seeds::Jinong1;
-    let mut mats = material_table(v, ParameterSet::Calibrated).unwrap();
-    let ss = mats.interaction(SEED, SEED).unwrap();
-    mats.set_pair(
-        SEED,
-        SEED,
-        Interaction::new(ss.restitution, mu, mu_r).unwrap(),
-    )
-    .unwrap();
-    let pour = Pour::new(sphere_seed(v), 0.23, seed).unwrap();
-    let dt = 0.3 * rayleigh_time_step(pour.smallest_radius(), mats.material(SEED).unwrap());
+    let (mats, pour, dt) = jinong1_spheres(mu, mu_r, seed);
     let mass = fill * v.density_kg_m3() * size.x * size.y * size.z;
     chufa_rigs::OpenBox::new(mats, PMMA, pour, size, mass, 0.5, dt).unwrap()
 }

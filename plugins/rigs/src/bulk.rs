@@ -10,7 +10,7 @@
 //! paper profile alike; the paper's fixed durations, 0.5 s of stabilisation and 4 s in all,
 //! bound the same phases).
 
-use crate::pour::{Pour, Region};
+use crate::pour::{LineFit, Pour, Region, at_rest, seed_density};
 use chufa_core::glam::{DVec2, DVec3};
 use chufa_core::{
     Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World, WorldConfig,
@@ -106,9 +106,7 @@ impl OpenBox {
         if !(scraper_speed_m_s > 0.0 && scraper_speed_m_s <= 20.0) {
             return bad("scraper_speed_m_s", scraper_speed_m_s, "(0, 20] m/s");
         }
-        let rho = materials
-            .material(chufa_contact::materials::SEED)
-            .map_or(f64::NAN, |m| m.density);
+        let rho = seed_density(&materials);
         let vol = size.x * size.y * size.z;
         if !(pour_mass_kg >= 10.0 * pour.template.mass && pour_mass_kg <= 2.0 * rho * vol) {
             return bad(
@@ -139,11 +137,7 @@ impl OpenBox {
 
     /// Equivalent diameter of the mean seed, m.
     pub fn seed_diameter(&self) -> f64 {
-        let rho = self
-            .materials
-            .material(chufa_contact::materials::SEED)
-            .map_or(f64::NAN, |m| m.density);
-        libm::cbrt(6.0 * self.pour.template.mass / (rho * core::f64::consts::PI))
+        self.pour.equivalent_diameter(seed_density(&self.materials))
     }
 
     /// Seeds poured.
@@ -266,25 +260,24 @@ impl OpenBox {
     /// Whether the seeds above the box footprint have come to rest (those run out onto the
     /// catch floor roll on and do not count).
     pub fn at_rest(&self, world: &World<'_>) -> bool {
-        let s = self.size;
-        let r = self.pour.reach();
-        let (mut m, mut ke) = (0.0, 0.0);
-        for b in world.bodies() {
-            let p = b.position;
-            if p.x > -r && p.x < s.x + r && p.y > -r && p.y < s.y + r && p.z > -r {
-                m += b.mass;
-                ke += b.kinetic_energy();
-            }
-        }
-        ke <= 0.5 * m * REST_SPEED_M_S * REST_SPEED_M_S
+        let (s, r) = (self.size, self.pour.reach());
+        at_rest(world, REST_SPEED_M_S, |p| {
+            p.x > -r && p.x < s.x + r && p.y > -r && p.y < s.y + r && p.z > -r
+        })
+    }
+
+    /// Whether a settling phase that began at `since` is over: at rest after
+    /// [`MIN_PHASE_S`], or [`MAX_PHASE_S`] passed.
+    pub fn phase_over(&self, world: &World<'_>, since: f64) -> bool {
+        let dwell = world.time() - since;
+        (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S
     }
 
     /// Advance the shared phases (pour, scrape, settle); returns the phase after this step.
     fn control(&self, world: &mut World<'_>, phase: &mut u8, since: &mut f64) {
         let t = world.time();
-        let dwell = t - *since;
         match *phase {
-            POUR if (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S => {
+            POUR if self.phase_over(world, *since) => {
                 world.walls_mut()[SCRAPER].enabled = true;
                 world.set_wall_motion(
                     SCRAPER,
@@ -384,11 +377,6 @@ impl BulkDensity {
     }
 }
 
-fn seed_density(m: &MaterialTable) -> f64 {
-    m.material(chufa_contact::materials::SEED)
-        .map_or(f64::NAN, |m| m.density)
-}
-
 fn phase_name(p: u8) -> &'static str {
     match p {
         POUR => "pour",
@@ -434,13 +422,10 @@ impl Rig for BulkDensity {
     fn control(&mut self, world: &mut World<'_>) -> Control {
         self.open_box
             .control(world, &mut self.phase, &mut self.since);
-        if self.phase == SETTLE {
-            let dwell = world.time() - self.since;
-            if (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S {
-                let s = self.open_box.size;
-                self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
-                self.phase = DONE;
-            }
+        if self.phase == SETTLE && self.open_box.phase_over(world, self.since) {
+            let s = self.open_box.size;
+            self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
+            self.phase = DONE;
         }
         if self.phase == DONE {
             Control::Done
@@ -608,30 +593,19 @@ impl Pile {
             .flat_map(|row| row[..ny].iter())
             .copied()
             .fold(0.0, f64::max);
-        let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut fit = LineFit::default();
         for (i, row) in top[..nx].iter().enumerate() {
             for &z in &row[..ny] {
                 if z > 0.1 * hi && z < 0.9 * hi {
-                    let x = (i as f64 + 0.5) / nx as f64 * s.x;
-                    n += 1.0;
-                    sx += x;
-                    sy += z;
-                    sxx += x * x;
-                    sxy += x * z;
-                    syy += z * z;
+                    fit.add((i as f64 + 0.5) / nx as f64 * s.x, z);
                 }
             }
         }
         let mass = self.open_box.mass_inside(world);
-        if n < 3.0 {
-            return (f64::NAN, f64::NAN, mass);
+        match fit.finish().filter(|_| fit.count() >= 3) {
+            Some((_, slope, r2)) => (libm::atan(slope.abs()).to_degrees(), r2, mass),
+            None => (f64::NAN, f64::NAN, mass),
         }
-        let vx = sxx - sx * sx / n;
-        let vy = syy - sy * sy / n;
-        let cxy = sxy - sx * sy / n;
-        let slope = cxy / vx;
-        let r2 = if vy > 0.0 { cxy * cxy / (vx * vy) } else { 1.0 };
-        (libm::atan(slope.abs()).to_degrees(), r2, mass)
     }
 }
 
@@ -653,11 +627,10 @@ impl Rig for Pile {
         self.open_box
             .control(world, &mut self.phase, &mut self.since);
         let t = world.time();
-        let dwell = t - self.since;
-        let rested = (dwell >= MIN_PHASE_S && self.open_box.at_rest(world)) || dwell > MAX_PHASE_S;
         let h = self.open_box.size.z;
         match self.phase {
-            SETTLE if rested => {
+            // The rest criterion sums every seed's kinetic energy: only in the phases it ends.
+            SETTLE if self.open_box.phase_over(world, self.since) => {
                 world.set_wall_motion(
                     RIGHT,
                     DVec3::new(0.0, 0.0, self.baffle_speed_m_s),
@@ -672,7 +645,9 @@ impl Rig for Pile {
                 self.phase = FLOW;
                 self.since = t;
             }
-            FLOW if rested && dwell >= 3.0 * MIN_PHASE_S => {
+            FLOW if t - self.since >= 3.0 * MIN_PHASE_S
+                && self.open_box.phase_over(world, self.since) =>
+            {
                 self.angle = Some(self.measure(world));
                 self.phase = DONE;
             }

@@ -25,7 +25,7 @@
 //! ([`WINDOW_M`]): single steps carry the rattle of individual contacts (a few hundred seeds
 //! against the box), which is not shear strength.
 
-use crate::pour::{Pour, Region, at_rest, top_of};
+use crate::pour::{LineFit, Pour, Region, at_rest, seed_density, top_of};
 use chufa_core::glam::DVec3;
 use chufa_core::{
     Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World, WorldConfig,
@@ -281,10 +281,7 @@ impl DirectShear {
                 "below a quarter of the box diameter (15.4 mm)",
             );
         }
-        let rho = materials
-            .material(chufa_contact::materials::SEED)
-            .map(|m| m.density)
-            .unwrap_or(f64::NAN);
+        let rho = seed_density(&materials);
         let box_volume = core::f64::consts::PI * 0.25 * diameter_m * diameter_m * height_m;
         let max_mass = 3.0 * rho * box_volume;
         if !(sample_mass_kg >= 10.0 * pour.template.mass && sample_mass_kg <= max_mass) {
@@ -366,21 +363,12 @@ impl DirectShear {
 
     /// Equivalent diameter of the mean seed, m.
     pub fn seed_diameter(&self) -> f64 {
-        let rho = self
-            .materials
-            .material(chufa_contact::materials::SEED)
-            .map(|m| m.density)
-            .unwrap_or(f64::NAN);
-        libm::cbrt(6.0 * self.pour.template.mass / (rho * core::f64::consts::PI))
+        self.pour.equivalent_diameter(seed_density(&self.materials))
     }
 
     /// Inertial number of the shear, (v/H) d √(ρ/σ).
     pub fn inertial_number(&self) -> f64 {
-        let rho = self
-            .materials
-            .material(chufa_contact::materials::SEED)
-            .map(|m| m.density)
-            .unwrap_or(f64::NAN);
+        let rho = seed_density(&self.materials);
         self.shear_speed_m_s / self.height_m
             * self.seed_diameter()
             * libm::sqrt(rho / self.normal_stress_pa)
@@ -557,7 +545,7 @@ impl Rig for DirectShear {
             FILL => {
                 let ready = match self.timing {
                     Timing::Fixed { load_at_s, .. } => t >= load_at_s,
-                    Timing::Settled => t >= 0.05 && at_rest(world, REST_SPEED_M_S),
+                    Timing::Settled => t >= 0.05 && at_rest(world, REST_SPEED_M_S, |_| true),
                 };
                 if ready {
                     self.start_load(world);
@@ -715,24 +703,10 @@ impl Rig for DirectShear {
 /// Fit τ = c + σ tan φ by least squares over `(normal_kpa, shear_kpa)` points; returns
 /// (cohesion kPa, friction angle °, R²), or `None` with fewer than two distinct stresses.
 pub fn mohr_coulomb(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
-    let n = points.len() as f64;
-    if points.len() < 2 {
-        return None;
+    let mut fit = LineFit::default();
+    for &(x, y) in points {
+        fit.add(x, y);
     }
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let syy: f64 = points.iter().map(|p| (p.1 - my) * (p.1 - my)).sum();
-    if sxx.is_nan() || sxx <= 0.0 {
-        return None;
-    }
-    let slope = sxy / sxx;
-    let c = my - slope * mx;
-    let r2 = if syy > 0.0 {
-        sxy * sxy / (sxx * syy)
-    } else {
-        1.0
-    };
+    let (c, slope, r2) = fit.finish()?;
     Some((c, libm::atan(slope).to_degrees(), r2))
 }

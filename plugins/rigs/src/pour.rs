@@ -8,7 +8,7 @@
 
 use crate::splitmix::SplitMix64;
 use chufa_core::glam::{DQuat, DVec2, DVec3};
-use chufa_core::{BodyDesc, Clump, Error, ParamError, SphereDef, World};
+use chufa_core::{BodyDesc, Clump, Error, MaterialTable, ParamError, SphereDef, World};
 
 /// Volume factors are drawn from a normal truncated at this many standard deviations, so that no
 /// seed has a negative or absurd volume.
@@ -170,6 +170,11 @@ impl Pour {
             .sum()
     }
 
+    /// Diameter of the sphere of the mean seed's volume at density `rho`, m.
+    pub fn equivalent_diameter(&self, rho: f64) -> f64 {
+        libm::cbrt(6.0 * self.template.mass / (rho * core::f64::consts::PI))
+    }
+
     /// Radius of the sphere about its centre of mass that holds the largest possible seed, m.
     pub fn reach(&self) -> f64 {
         let r = self
@@ -261,11 +266,63 @@ impl Pour {
     }
 }
 
-/// Whether the seeds have come to rest: their kinetic energy is below that of the whole mass
-/// moving at `speed` (translation and rotation counted).
-pub fn at_rest(world: &World<'_>, speed: f64) -> bool {
-    let m: f64 = world.bodies().iter().map(|b| b.mass).sum();
-    world.kinetic_energy() <= 0.5 * m * speed * speed
+/// Whether the seeds whose centre satisfies `counts` have come to rest: their kinetic energy
+/// (translation and rotation) is below that of their whole mass moving at `speed`.
+pub fn at_rest(world: &World<'_>, speed: f64, counts: impl Fn(DVec3) -> bool) -> bool {
+    let (mut m, mut ke) = (0.0, 0.0);
+    for b in world.bodies().iter().filter(|b| counts(b.position)) {
+        m += b.mass;
+        ke += b.kinetic_energy();
+    }
+    ke <= 0.5 * m * speed * speed
+}
+
+/// Density of the seed material of a rig's table (NaN if the table has none), kg/m³.
+pub fn seed_density(m: &MaterialTable) -> f64 {
+    m.material(chufa_contact::materials::SEED)
+        .map_or(f64::NAN, |m| m.density)
+}
+
+/// Least-squares line y = a + b x, accumulated point by point.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LineFit {
+    n: f64,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
+}
+
+impl LineFit {
+    /// Add a point.
+    pub fn add(&mut self, x: f64, y: f64) {
+        self.n += 1.0;
+        self.sx += x;
+        self.sy += y;
+        self.sxx += x * x;
+        self.sxy += x * y;
+        self.syy += y * y;
+    }
+
+    /// Points added.
+    pub fn count(&self) -> usize {
+        self.n as usize
+    }
+
+    /// (intercept a, slope b, R²), or `None` with fewer than two distinct x.
+    pub fn finish(&self) -> Option<(f64, f64, f64)> {
+        let n = self.n;
+        let vx = self.sxx - self.sx * self.sx / n;
+        let vy = self.syy - self.sy * self.sy / n;
+        let cxy = self.sxy - self.sx * self.sy / n;
+        if n < 2.0 || vx.is_nan() || vx <= 1e-12 * self.sxx.abs() {
+            return None;
+        }
+        let slope = cxy / vx;
+        let r2 = if vy > 0.0 { cxy * cxy / (vx * vy) } else { 1.0 };
+        Some((self.sy / n - slope * self.sx / n, slope, r2))
+    }
 }
 
 /// Highest sphere surface of the seeds, m.

@@ -64,6 +64,17 @@ impl Generator {
     }
 }
 
+/// Coefficient of variation of the seed volume of `dims`: the three sds propagated as
+/// independent (what the volume generator and the poured bulk samples draw with).
+pub fn volume_cv(dims: &Dimensions) -> f64 {
+    let cv = |s: crate::variety::SizeStat| s.sd_mm / s.mean_mm;
+    libm::sqrt(
+        cv(dims.length) * cv(dims.length)
+            + cv(dims.width) * cv(dims.width)
+            + cv(dims.thickness) * cv(dims.thickness),
+    )
+}
+
 /// Draws below this fraction of the measured mean in any dimension are rejected.
 pub const REJECT_BELOW_FRACTION: f64 = 0.1;
 
@@ -104,12 +115,7 @@ impl Population {
                 range: "relations needs a variety with width relations (Table 3)",
             });
         }
-        let cv = |s: crate::variety::SizeStat| s.sd_mm / s.mean_mm;
-        let cv_volume = libm::sqrt(
-            cv(dims.length) * cv(dims.length)
-                + cv(dims.width) * cv(dims.width)
-                + cv(dims.thickness) * cv(dims.thickness),
-        );
+        let cv_volume = volume_cv(&dims);
         Ok(Population {
             dims,
             generator,
