@@ -43,8 +43,10 @@ pub struct CompareArgs {
 /// spheres = 9          # default: the row's `spheres`, else 9
 /// profile = "fast"     # or "paper"
 /// replicates = 3       # seeds per condition
+/// first_seed = 1       # the run seeds are first_seed, first_seed + 1, ...
 /// [parameters]         # any rig parameter, as --set takes it
 /// "seed_seed.static_friction" = 0.55
+/// "jinong2/seed_seed.static_friction" = 0.45   # VARIETY/KEY: for that variety only
 /// [effects.cohesion]   # effects the paper's model lacks, with their parameters
 /// seed_seed_j_m3 = 2e6
 /// seed_box_j_m3 = 0
@@ -58,11 +60,13 @@ pub struct Model {
     pub profile: Option<String>,
     /// Seeds per condition.
     pub replicates: Option<u64>,
-    /// Rig parameters.
+    /// The first run seed (default 1); replicates take the seeds that follow.
+    pub first_seed: Option<u64>,
+    /// Rig parameters (`KEY`, or `VARIETY/KEY` for one variety only).
     #[serde(default)]
     pub parameters: BTreeMap<String, f64>,
     /// Enabled effects and their parameters.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Effects::is_none")]
     pub effects: Effects,
 }
 
@@ -72,6 +76,13 @@ pub struct Model {
 pub struct Effects {
     /// Linear cohesion (EDEM style), energy densities in J/m³.
     pub cohesion: Option<Cohesion>,
+}
+
+impl Effects {
+    /// No effect section at all.
+    pub fn is_none(&self) -> bool {
+        self.cohesion.is_none()
+    }
 }
 
 /// Linear cohesion parameters.
@@ -87,19 +98,157 @@ pub struct Cohesion {
 }
 
 impl Model {
-    /// The `--set` list the model stands for.
-    pub fn sets(&self) -> Vec<String> {
-        let mut v: Vec<String> = self
-            .parameters
-            .iter()
-            .map(|(k, x)| format!("{k}={x}"))
-            .collect();
+    /// The `--set` list the model stands for on `variety`: plain keys, then the
+    /// `VARIETY/KEY` entries of that variety, which win.
+    pub fn sets_for(&self, variety: &str) -> Vec<String> {
+        let mut m: BTreeMap<&str, f64> = BTreeMap::new();
         if let Some(c) = self.effects.cohesion {
-            v.push(format!("seed_seed.cohesion_j_m3={}", c.seed_seed_j_m3));
-            v.push(format!("seed_box.cohesion_j_m3={}", c.seed_box_j_m3));
+            m.insert("seed_seed.cohesion_j_m3", c.seed_seed_j_m3);
+            m.insert("seed_box.cohesion_j_m3", c.seed_box_j_m3);
         }
-        v
+        for (k, x) in &self.parameters {
+            if !k.contains('/') {
+                m.insert(k, *x);
+            }
+        }
+        for (k, x) in &self.parameters {
+            if let Some((v, key)) = k.split_once('/')
+                && v == variety
+            {
+                m.insert(key, *x);
+            }
+        }
+        m.iter().map(|(k, x)| format!("{k}={x}")).collect()
     }
+
+    /// Check the `VARIETY/KEY` prefixes name known varieties.
+    ///
+    /// # Errors
+    ///
+    /// The key and the valid varieties.
+    pub fn check(&self) -> Result<(), String> {
+        for k in self.parameters.keys() {
+            if let Some((v, _)) = k.split_once('/')
+                && chufa_seeds::by_key(v).is_none()
+            {
+                return Err(format!(
+                    "parameters: {k:?}: {v:?} is not a variety (valid: jinong1, jinong2, jinong3)"
+                ));
+            }
+        }
+        if self.replicates == Some(0) {
+            return Err("replicates = 0: at least 1 seed per condition is needed".into());
+        }
+        Ok(())
+    }
+
+    /// The run seeds of one condition.
+    pub fn seeds(&self) -> std::ops::RangeInclusive<u64> {
+        let first = self.first_seed.unwrap_or(1);
+        first..=first + self.replicates.unwrap_or(3).max(1) - 1
+    }
+}
+
+/// The model's prediction of one measurement row: mean and sd over the replicates that ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction {
+    /// Mean over the replicates.
+    pub mean: f64,
+    /// Sample standard deviation over the replicates (0 for one).
+    pub sd: f64,
+    /// Replicates that produced the quantity.
+    pub k: usize,
+}
+
+/// Simulate `model` at every measurement's condition (cached in `store`, `jobs` at a time).
+/// Runs are shared between rows at the same condition.
+///
+/// # Errors
+///
+/// A case the runner refused as bad input, or an interrupted campaign.
+pub fn predict(
+    meas: &[Measurement],
+    model: &Model,
+    store: &Path,
+    jobs: usize,
+) -> Result<Vec<Prediction>, String> {
+    model.check()?;
+    let seeds: Vec<u64> = model.seeds().collect();
+    let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
+    let mut specs = Vec::new();
+    for m in meas {
+        for &seed in &seeds {
+            let mut set = model.sets_for(&m.variety);
+            for (k, v) in &m.conditions {
+                set.retain(|s| !s.starts_with(&format!("{k}=")));
+                set.push(format!("{k}={v}"));
+            }
+            specs.push(CaseSpec {
+                rig: m.rig.clone(),
+                variety: m.variety.clone(),
+                spheres: model.spheres.or(m.spheres).unwrap_or(9),
+                profile: profile.clone(),
+                seed,
+                set,
+            });
+        }
+    }
+    let results = run_cases(store, &specs, jobs)?;
+    let r = seeds.len();
+    Ok(meas
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let vals: Vec<f64> = results[i * r..(i + 1) * r]
+                .iter()
+                .filter_map(|x| x.as_ref()?["outputs"][m.quantity.as_str()].as_f64())
+                .collect();
+            let k = vals.len() as f64;
+            let mean = vals.iter().sum::<f64>() / k;
+            let sd = if vals.len() > 1 {
+                (vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0)).sqrt()
+            } else {
+                0.0
+            };
+            Prediction {
+                mean,
+                sd,
+                k: vals.len(),
+            }
+        })
+        .collect())
+}
+
+/// One resolved parameter of the model's first replicate at `m`'s condition (the value the
+/// rig ran with, its default filled in), from the store; `None` if that run failed.
+///
+/// # Errors
+///
+/// As [`predict`].
+pub fn resolved(
+    m: &Measurement,
+    model: &Model,
+    store: &Path,
+    key: &str,
+) -> Result<Option<Value>, String> {
+    let mut one = model.clone();
+    one.replicates = Some(1);
+    let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
+    let mut set = model.sets_for(&m.variety);
+    for (k, v) in &m.conditions {
+        set.retain(|s| !s.starts_with(&format!("{k}=")));
+        set.push(format!("{k}={v}"));
+    }
+    let spec = CaseSpec {
+        rig: m.rig.clone(),
+        variety: m.variety.clone(),
+        spheres: model.spheres.or(m.spheres).unwrap_or(9),
+        profile,
+        seed: *model.seeds().start(),
+        set,
+    };
+    let r = run_cases(store, &[spec], 1)?;
+    Ok(r[0].as_ref().map(|v| v["parameters"][key]["value"].clone()))
 }
 
 /// One measured quantity at one condition.
@@ -307,6 +456,8 @@ pub struct Comparison {
     pub rows: Vec<Row>,
     /// RMSE of (predicted − measured) / sd over all rows.
     pub rmse: f64,
+    /// The same RMSE for each quantity's rows.
+    pub rmse_per_quantity: BTreeMap<String, f64>,
     /// Σ z² / rows.
     pub chi2_per_dof: f64,
     /// Rows with |z| > 2 (or without a prediction).
@@ -328,53 +479,32 @@ pub fn compare(
             "replicates = {reps}: at least 2 seeds per condition are needed for the predicted sd"
         ));
     }
-    let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
-    let mut specs = Vec::new();
-    for m in meas {
-        for seed in 1..=reps {
-            let mut set = model.sets();
-            for (k, v) in &m.conditions {
-                set.retain(|s| !s.starts_with(&format!("{k}=")));
-                set.push(format!("{k}={v}"));
-            }
-            specs.push(CaseSpec {
-                rig: m.rig.clone(),
-                variety: m.variety.clone(),
-                spheres: model.spheres.or(m.spheres).unwrap_or(9),
-                profile: profile.clone(),
-                seed,
-                set,
-            });
-        }
+    let preds = predict(meas, model, store, jobs)?;
+    Ok(comparison(meas, &preds))
+}
+
+/// The z-score of a prediction against a measurement: the difference of the two means over
+/// their combined standard error (NaN when nothing was predicted).
+pub fn z_score(m: &Measurement, p: &Prediction) -> f64 {
+    if p.k == 0 {
+        return f64::NAN;
     }
-    let results = run_cases(store, &specs, jobs)?;
+    (p.mean - m.mean) / (m.sd * m.sd / m.n + p.sd * p.sd / p.k as f64).sqrt()
+}
+
+/// Rows and totals from predictions already made.
+pub fn comparison(meas: &[Measurement], preds: &[Prediction]) -> Comparison {
     let mut rows = Vec::new();
-    for (i, m) in meas.iter().enumerate() {
-        let chunk = &results[i * reps as usize..(i + 1) * reps as usize];
-        let vals: Vec<f64> = chunk
-            .iter()
-            .filter_map(|r| r.as_ref()?["outputs"][m.quantity.as_str()].as_f64())
-            .collect();
-        let k = vals.len() as f64;
-        let mean = vals.iter().sum::<f64>() / k;
-        let sd = if vals.len() > 1 {
-            (vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0)).sqrt()
-        } else {
-            0.0
-        };
-        // z tests the two means: their difference over the combined standard error.
-        let z = if vals.is_empty() {
-            f64::NAN
-        } else {
-            (mean - m.mean) / (m.sd * m.sd / m.n + sd * sd / k).sqrt()
-        };
+    for (m, p) in meas.iter().zip(preds) {
+        let (mean, sd) = (p.mean, p.sd);
+        let z = z_score(m, p);
         rows.push(Row {
             rig: m.rig.clone(),
             variety: m.variety.clone(),
             quantity: m.quantity.clone(),
             conditions: m.conditions.clone(),
             measured: json!({"mean": m.mean, "sd": m.sd, "n": m.n}),
-            predicted: json!({"mean": mean, "sd": sd, "replicates": vals.len()}),
+            predicted: json!({"mean": mean, "sd": sd, "replicates": p.k}),
             z,
             fails: z.is_nan() || z.abs() > 2.0,
         });
@@ -395,22 +525,50 @@ pub fn compare(
     let chi2 = have.iter().map(|&i| rows[i].z * rows[i].z).sum::<f64>() / n;
     let failures = rows.iter().filter(|r| r.fails).count();
     let missing = rows.len() - have.len();
-    Ok(Comparison {
+    let mut per: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+    for &i in &have {
+        let e = per.entry(meas[i].quantity.clone()).or_default();
+        e.0 += ((preds[i].mean - meas[i].mean) / meas[i].sd).powi(2);
+        e.1 += 1.0;
+    }
+    Comparison {
         rows,
         rmse,
+        rmse_per_quantity: per
+            .into_iter()
+            .map(|(k, (s, n))| (k, (s / n).sqrt()))
+            .collect(),
         chi2_per_dof: chi2,
         failures,
         missing,
-    })
+    }
+}
+
+/// Read and check a measurements CSV, rigs and keys looked up from the runner's tables.
+///
+/// # Errors
+///
+/// The file, line and column at fault.
+pub fn load_measurements(path: &Path) -> Result<Vec<Measurement>, String> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: {e}"))?;
+    let mut lookup = |rig: &str| -> Result<RigNames, String> {
+        let i = rig_info(rig)?;
+        Ok((i.keys(), i.outputs.clone()))
+    };
+    read_measurements(&text, &file, &mut lookup)
 }
 
 /// Read a model file.
 pub fn read_model(path: &Path) -> Result<Model, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.to_string().trim()))
+    let m: Model = toml::from_str(&text)
+        .map_err(|e| format!("{}: {}", path.display(), e.to_string().trim()))?;
+    m.check().map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(m)
 }
 
-fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
+pub(crate) fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let pts: Vec<(f64, f64, f64)> = c
         .rows
@@ -470,13 +628,7 @@ fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
 
 /// Run `chufa compare`.
 pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
-    let file = a.measurements.display().to_string();
-    let text = std::fs::read_to_string(&a.measurements).map_err(|e| format!("{file}: {e}"))?;
-    let mut lookup = |rig: &str| -> Result<RigNames, String> {
-        let i = rig_info(rig)?;
-        Ok((i.keys(), i.outputs.clone()))
-    };
-    let meas = read_measurements(&text, &file, &mut lookup)?;
+    let meas = load_measurements(&a.measurements)?;
     let model = match &a.model {
         Some(p) => read_model(p)?,
         None => Model::default(),
@@ -528,6 +680,9 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
             r.z,
             if r.fails { "FAILS" } else { "" }
         );
+    }
+    for (q, e) in &c.rmse_per_quantity {
+        let _ = writeln!(s, "rmse of {q}: {e:.3}");
     }
     let _ = writeln!(
         s,

@@ -25,6 +25,7 @@ macro_rules! out {
 pub mod bench;
 pub mod checkpoint;
 pub mod compare;
+pub mod diagnose;
 pub mod doe;
 pub mod doe_cli;
 pub mod execute;

@@ -70,6 +70,13 @@ enum Command {
     Validate(chufa::validate::ValidateArgs),
     /// Hold a model against measurements (CSV): z per row, RMSE, chi2, parity and residual plots.
     Compare(chufa::compare::CompareArgs),
+    /// Which physical effect is the model missing? Fits each candidate to the residuals by
+    /// simulation and tests it against re-tuning (`--apply NEW.toml` writes the winner).
+    Diagnose(chufa::diagnose::DiagnoseArgs),
+    /// Diagnose and apply until no effect is missing, printing and plotting the error.
+    Improve(chufa::diagnose::ImproveArgs),
+    /// Make measurements with a model (the truth), to test a diagnosis on a known effect.
+    Synth(chufa::diagnose::SynthArgs),
 }
 
 #[derive(Parser)]
@@ -289,6 +296,9 @@ fn main() -> ExitCode {
         Some(Command::Case(a)) => chufa::doe_cli::case(a).map_err(BadInput),
         Some(Command::Validate(a)) => chufa::validate::validate(a).map_err(BadInput),
         Some(Command::Compare(a)) => chufa::compare::compare_cmd(a).map_err(BadInput),
+        Some(Command::Diagnose(a)) => chufa::diagnose::diagnose_cmd(a).map_err(BadInput),
+        Some(Command::Improve(a)) => chufa::diagnose::improve_cmd(a).map_err(BadInput),
+        Some(Command::Synth(a)) => chufa::diagnose::synth_cmd(a).map_err(BadInput),
     };
     match result {
         Ok(code) => code,

@@ -616,8 +616,9 @@ impl Rig for DirectShear {
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let t = match self.timing {
             Timing::Fixed { shear_at_s, .. } => shear_at_s,
-            // Pouring from the column top, settling and loading: bounded generously.
-            Timing::Settled => 1.5 + libm::sqrt(2.0 * self.column_top() / 9.81),
+            // Pouring from the column top, settling and loading: bounded generously (adhesive
+            // seeds settle slowly: 1.5 s stopped a quarter of the runs at 400 J/m²).
+            Timing::Settled => 4.0 + libm::sqrt(2.0 * self.column_top() / 9.81),
         } + self.shear_displacement_m / self.shear_speed_m_s;
         (t / self.dt) as u64 + 1000
     }

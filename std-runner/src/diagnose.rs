@@ -1,0 +1,1374 @@
+//! `chufa diagnose`, `chufa improve` and `chufa synth`: which physical effect is the model
+//! missing?
+//!
+//! A diagnosis holds the model against measurements ([`crate::compare`]) and, for each
+//! candidate, fits the candidate's parameters to the residuals by simulation:
+//!
+//! 1. one probe simulation per parameter gives the response of every measured row (a finite
+//!    difference; every point runs the same seeds, so packing noise cancels from the difference
+//!    — common random numbers);
+//! 2. a bounded weighted least-squares step on that linear response;
+//! 3. a line search along the step, by simulation: the first point at the full step, then up
+//!    to `refine` points where the piecewise-linear interpolation of the simulated rows puts the
+//!    χ² minimum (responses that saturate, such as a pile's angle against rolling friction, are
+//!    far from linear);
+//! 4. the best simulated point is the fit: its χ² is a simulated one, never an extrapolation,
+//!    and `--apply` writes exactly that point, so `chufa compare` of the new model reruns nothing.
+//!
+//! Re-tuning the parameters the model already has (seed–seed friction, and the rolling friction
+//! when the model has it) is always a candidate. An effect is reported missing only if it beats
+//! re-tuning in a likelihood-ratio (Δχ²) test at 5 %: the measurement sds are known, so
+//! χ²_retune − χ²_retune+effect follows χ²(p) with p the effect's parameters when the effect is
+//! absent; χ²_effect (the effect alone, re-tuned parameters at base) bounds χ²_retune+effect
+//! from above, so χ²_retune − χ²_effect > χ²₀.₉₅(p) is a sufficient, conservative test. A model
+//! whose χ² already lies below χ²₀.₉₅(rows) agrees within the measurement uncertainty and
+//! the verdict is `none` without fitting anything.
+//!
+//! When the rows span several varieties every parameter is fitted per variety (`VARIETY/KEY` in
+//! the model file); one probe still serves all varieties, since a variety's parameter moves only
+//! its own rows.
+
+use crate::compare::{self, Measurement, Model, Prediction};
+use crate::validate::{Series, xy_svg};
+use serde_json::{Value, json};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// An effect the diagnosis can offer: rig parameters tied to one value, its bounds and the
+/// probe value used when the model has the effect switched off.
+#[derive(Clone, Copy, Debug)]
+pub struct EffectDef {
+    /// Name (`--effects`, the JSON `name`, the verdict).
+    pub name: &'static str,
+    /// The physics, one line.
+    pub doc: &'static str,
+    /// Rig parameters that take the effect's value (tied).
+    pub keys: &'static [&'static str],
+    /// Lower bound of the fit.
+    pub lo: f64,
+    /// Upper bound of the fit.
+    pub hi: f64,
+    /// The probe value from an absent effect.
+    pub probe: f64,
+}
+
+/// The continuous effects `diagnose` offers. An effect is absent from a model when all its
+/// parameters are 0 for every variety of the data (as EDEM reads a cohesion energy of 0).
+pub const EFFECTS: &[EffectDef] = &[
+    EffectDef {
+        name: "adhesion",
+        doc: "seed-seed adhesion of constant pull-off 3/2 pi Gamma R* (simplified JKR), J/m2",
+        keys: &["seed_seed.adhesion_j_m2"],
+        lo: 0.0,
+        hi: 5000.0,
+        probe: 300.0,
+    },
+    EffectDef {
+        name: "cohesion",
+        doc: "seed-seed linear cohesion k pi R* delta (EDEM style), J/m3",
+        keys: &["seed_seed.cohesion_j_m3"],
+        lo: 0.0,
+        hi: 1e8,
+        probe: 1e6,
+    },
+    EffectDef {
+        name: "rolling_resistance",
+        doc: "constant directional torque rolling friction (EDEM type A), seed-seed and seed-wall tied",
+        keys: &["seed_seed.rolling_friction", "seed_box.rolling_friction"],
+        lo: 0.0,
+        hi: 0.5,
+        probe: 0.05,
+    },
+];
+
+/// The discrete candidate: more filling spheres (the next count of the paper's models).
+pub const SHAPE_RESOLUTION: &str = "shape_resolution";
+
+/// The re-tuning candidate's name.
+pub const RETUNE: &str = "retune";
+
+/// Parameters the model always has and re-tuning moves (key, lower, upper bound).
+const ALWAYS_RETUNED: &[(&str, f64, f64)] = &[("seed_seed.static_friction", 0.0, 1.5)];
+
+/// `chufa diagnose`.
+#[derive(clap::Args, Clone)]
+pub struct DiagnoseArgs {
+    /// The measurements (CSV, as `chufa compare` reads them).
+    pub measurements: PathBuf,
+    /// The model (TOML); default: the paper's calibrated model.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Candidate effects, comma-separated (default: every absent effect and shape_resolution).
+    #[arg(long, value_delimiter = ',')]
+    pub effects: Vec<String>,
+    /// Parameters re-tuning moves, comma-separated (default: seed_seed.static_friction and the
+    /// parameters of the effects the model has).
+    #[arg(long, value_delimiter = ',')]
+    pub retune: Vec<String>,
+    /// Line-search simulations after the first full step.
+    #[arg(long, default_value_t = 3)]
+    pub refine: usize,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the model with the verdict's effect enabled and fitted (or, with the verdict
+    /// `none`, re-tuned if that helps significantly) to this TOML file.
+    #[arg(long, value_name = "NEW.toml")]
+    pub apply: Option<PathBuf>,
+    /// Campaign store for the simulations (shared with `chufa compare`).
+    #[arg(long, default_value = "target/compare-store")]
+    pub store: PathBuf,
+    /// Simulations at a time.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+}
+
+/// One fitted parameter.
+#[derive(Clone, Debug)]
+struct Param {
+    /// `KEY` or `VARIETY/KEY` of the first tied key (how results name it).
+    label: String,
+    /// The variety the parameter applies to ("" for all).
+    variety: String,
+    /// Tied rig keys.
+    keys: Vec<String>,
+    lo: f64,
+    hi: f64,
+    base: f64,
+}
+
+impl Param {
+    fn step(&self, probe: f64) -> f64 {
+        let s = if self.base == 0.0 {
+            probe
+        } else {
+            0.3 * self.base.abs()
+        };
+        if self.base + s <= self.hi {
+            s
+        } else {
+            -s.min(self.base - self.lo)
+        }
+    }
+}
+
+/// A fitted candidate.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Candidate {
+    /// Effect name, `retune` or `shape_resolution`.
+    pub name: String,
+    /// `effect`, `retune` or `shape`.
+    pub kind: String,
+    /// Fitted parameter values.
+    pub fitted: BTreeMap<String, f64>,
+    /// Half-width of the 95 % interval of each fitted parameter: for one parameter the larger
+    /// side of the χ² profile interval (Δχ² ≤ 3.84), for several 1.96 standard errors.
+    pub uncertainty: BTreeMap<String, f64>,
+    /// χ² at the fit (simulated).
+    pub chi2: f64,
+    /// Fraction of the model's χ² the fit removes.
+    pub explained_fraction: f64,
+    /// Fitted parameters.
+    pub dof: usize,
+    /// χ²_retune − χ² (positive: better than re-tuning).
+    pub gain_over_retune: f64,
+    /// χ²₀.₉₅(dof), the margin an effect must beat re-tuning by.
+    pub critical: f64,
+    /// Beats re-tuning significantly (effects only).
+    pub significant: bool,
+    /// Parameter points simulated for this candidate.
+    pub points: usize,
+    /// Every point this candidate's fit simulated: its parameter values and χ².
+    pub simulated: Vec<Value>,
+    /// The model at the fit.
+    #[serde(skip)]
+    pub model: Model,
+}
+
+/// A whole diagnosis.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Diagnosis {
+    /// Measured rows.
+    pub rows: usize,
+    /// χ² of the model as it is (weights: measured and predicted standard errors).
+    pub chi2: f64,
+    /// RMSE of (predicted − measured)/sd, as `chufa compare`.
+    pub rmse: f64,
+    /// χ²₀.₉₅(rows): below it the model agrees within the measurement uncertainty.
+    pub agreement_limit: f64,
+    /// The model agrees: nothing was fitted.
+    pub agrees: bool,
+    /// Candidates, best (largest explained fraction) first.
+    pub candidates: Vec<Candidate>,
+    /// The missing effect, or `none`.
+    pub verdict: String,
+    /// Why the verdict.
+    pub reason: String,
+    /// The test the verdict rests on.
+    pub test: String,
+    /// Effects the model already has (re-tuned, not offered).
+    pub present: Vec<String>,
+    /// Simulated parameter points (each: every condition × replicates; cached runs count).
+    pub points: usize,
+    /// Wall time of this call, s.
+    pub wall_time_s: f64,
+}
+
+struct Ctx<'a> {
+    meas: &'a [Measurement],
+    store: &'a Path,
+    jobs: usize,
+    w: Vec<f64>,
+    points: usize,
+}
+
+impl Ctx<'_> {
+    fn predict(&mut self, m: &Model) -> Result<Vec<Prediction>, String> {
+        self.points += 1;
+        compare::predict(self.meas, m, self.store, self.jobs)
+    }
+
+    /// Σ z², as `chufa compare` computes it at this point; a point where some row has no
+    /// prediction is no fit (∞).
+    fn chi2(&self, p: &[Prediction]) -> f64 {
+        if p.iter().any(|p| p.k == 0 || !p.mean.is_finite()) {
+            return f64::INFINITY;
+        }
+        self.meas
+            .iter()
+            .zip(p)
+            .map(|(m, p)| compare::z_score(m, p).powi(2))
+            .sum()
+    }
+
+    /// χ² at `t` of the rows interpolated between simulated points `line` (t, index in
+    /// `sims`): means and predicted variances piecewise linear in t.
+    fn chi2_interp(&self, sims: &[Sim], line: &[(f64, usize)], t: f64) -> f64 {
+        self.meas
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let mean: Vec<(f64, f64)> =
+                    line.iter().map(|&(t, s)| (t, sims[s].1[i].mean)).collect();
+                let var: Vec<(f64, f64)> = line
+                    .iter()
+                    .map(|&(t, s)| {
+                        let p = &sims[s].1[i];
+                        (t, p.sd * p.sd / p.k as f64)
+                    })
+                    .collect();
+                (interp(&mean, t) - m.mean).powi(2) / (m.sd * m.sd / m.n + interp(&var, t).max(0.0))
+            })
+            .sum()
+    }
+}
+
+/// A candidate's fit.
+struct Fit {
+    x: Vec<f64>,
+    chi2: f64,
+    unc: Vec<f64>,
+    points: usize,
+    trace: Vec<Value>,
+}
+
+/// A simulated parameter point: values, predictions, χ².
+type Sim = (Vec<f64>, Vec<Prediction>, f64);
+
+fn model_at(base: &Model, params: &[Param], x: &[f64]) -> Model {
+    let mut m = base.clone();
+    for (p, v) in params.iter().zip(x) {
+        for k in &p.keys {
+            let key = if p.variety.is_empty() {
+                k.clone()
+            } else {
+                format!("{}/{k}", p.variety)
+            };
+            m.parameters.insert(key, *v);
+        }
+    }
+    m
+}
+
+/// Minimise Σ w (r − J Δ)² over Δ with lo ≤ b + Δ ≤ hi: normal equations on the free
+/// parameters, the ones that leave their bounds pinned there, repeated.
+fn bounded_lsq(j: &[Vec<f64>], w: &[f64], r: &[f64], lo: &[f64], hi: &[f64]) -> Vec<f64> {
+    let p = lo.len();
+    let mut fixed: Vec<Option<f64>> = vec![None; p];
+    let mut d = vec![0.0; p];
+    for _ in 0..=p {
+        let free: Vec<usize> = (0..p).filter(|&k| fixed[k].is_none()).collect();
+        let resid: Vec<f64> = (0..r.len())
+            .map(|i| {
+                r[i] - (0..p)
+                    .filter_map(|k| fixed[k].map(|v| j[i][k] * v))
+                    .sum::<f64>()
+            })
+            .collect();
+        let n = free.len();
+        let mut a = vec![vec![0.0; n + 1]; n];
+        for (x, &kx) in free.iter().enumerate() {
+            for (y, &ky) in free.iter().enumerate() {
+                a[x][y] = (0..r.len()).map(|i| w[i] * j[i][kx] * j[i][ky]).sum();
+            }
+            a[x][n] = (0..r.len()).map(|i| w[i] * j[i][kx] * resid[i]).sum();
+        }
+        let sol = solve(a).unwrap_or_else(|| vec![0.0; n]);
+        for k in 0..p {
+            d[k] = fixed[k].unwrap_or(0.0);
+        }
+        for (x, &k) in free.iter().enumerate() {
+            d[k] = sol[x];
+        }
+        let mut moved = false;
+        for k in 0..p {
+            if fixed[k].is_none() && (d[k] < lo[k] || d[k] > hi[k]) {
+                fixed[k] = Some(d[k].clamp(lo[k], hi[k]));
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    (0..p).map(|k| d[k].clamp(lo[k], hi[k])).collect()
+}
+
+/// Gaussian elimination with partial pivoting on an augmented n × (n+1) matrix.
+fn solve(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let n = a.len();
+    for c in 0..n {
+        let piv = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
+        if a[piv][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, piv);
+        let pivot = a[c].clone();
+        for (r, row) in a.iter_mut().enumerate() {
+            if r != c {
+                let f = row[c] / pivot[c];
+                for (x, p) in row.iter_mut().zip(&pivot).skip(c) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
+}
+
+/// Piecewise-linear interpolation (linear extrapolation past the ends) of `pts` (t sorted).
+fn interp(pts: &[(f64, f64)], t: f64) -> f64 {
+    if pts.len() == 1 {
+        return pts[0].1;
+    }
+    let k = pts
+        .windows(2)
+        .position(|s| t <= s[1].0)
+        .unwrap_or(pts.len() - 2);
+    let (a, b) = (pts[k], pts[k + 1]);
+    a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+}
+
+/// A one-parameter candidate's surrogate: each row's prediction as a least-squares quadratic
+/// (a line with fewer than four distinct points) in x through the simulated points, and the
+/// resulting χ²(x) with each row's predicted variance pooled over the points. Returns the
+/// distinct x simulated (sorted) and χ²(x).
+fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -> f64 + 's) {
+    let ok: Vec<&Sim> = sims.iter().filter(|s| s.2.is_finite()).collect();
+    let mut xs: Vec<f64> = ok.iter().map(|s| s.0[0]).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let deg = if xs.len() >= 4 {
+        2
+    } else {
+        xs.len().saturating_sub(1).min(1)
+    };
+    // Centre and scale x so the normal equations stay well conditioned.
+    let (c, h) = (
+        0.5 * (xs[0] + xs[xs.len() - 1]),
+        (0.5 * (xs[xs.len() - 1] - xs[0])).max(f64::MIN_POSITIVE),
+    );
+    let coefs: Vec<Vec<f64>> = (0..ctx.meas.len())
+        .map(|i| {
+            let mut a = vec![vec![0.0; deg + 2]; deg + 1];
+            for s in &ok {
+                let u = (s.0[0] - c) / h;
+                let y = s.1[i].mean;
+                for (r, row) in a.iter_mut().enumerate() {
+                    for (q, x) in row.iter_mut().take(deg + 1).enumerate() {
+                        *x += u.powi((r + q) as i32);
+                    }
+                    row[deg + 1] += y * u.powi(r as i32);
+                }
+            }
+            solve(a).unwrap_or_else(|| vec![ok[0].1[i].mean])
+        })
+        .collect();
+    let var: Vec<f64> = (0..ctx.meas.len())
+        .map(|i| {
+            let m = &ctx.meas[i];
+            let pooled = ok
+                .iter()
+                .map(|s| s.1[i].sd * s.1[i].sd / s.1[i].k as f64)
+                .sum::<f64>()
+                / ok.len() as f64;
+            m.sd * m.sd / m.n + pooled
+        })
+        .collect();
+    let curve = move |x: f64| {
+        let u = (x - c) / h;
+        coefs
+            .iter()
+            .zip(&var)
+            .zip(ctx.meas)
+            .map(|((k, v), m)| {
+                let y: f64 = k
+                    .iter()
+                    .enumerate()
+                    .map(|(r, a)| a * u.powi(r as i32))
+                    .sum();
+                (y - m.mean).powi(2) / v
+            })
+            .sum::<f64>()
+    };
+    (xs, curve)
+}
+
+/// The next t of a line search, or `None` when it has converged. The minimum must be
+/// bracketed by simulated points: a best point at the far end of the line doubles t (the
+/// linear step undershoots a response that flattens), one at the start halves the first
+/// step; a bracketed one takes the minimum of the interpolated χ² between its neighbours, or
+/// the middle of the wider neighbouring gap when that minimum is a point already simulated.
+fn next_t(sims: &[Sim], line: &[(f64, usize)], ctx: &Ctx<'_>, t_max: f64) -> Option<f64> {
+    let usable: Vec<(f64, usize)> = line
+        .iter()
+        .copied()
+        .filter(|&(_, s)| sims[s].2.is_finite())
+        .collect();
+    let k =
+        (0..usable.len()).min_by(|&a, &b| sims[usable[a].1].2.total_cmp(&sims[usable[b].1].2))?;
+    let tb = usable[k].0;
+    let fresh = |t: f64| {
+        let tol = 0.05 * t.abs().max(0.05);
+        (!line.iter().any(|&(u, _)| (u - t).abs() < tol)).then_some(t)
+    };
+    if k + 1 == usable.len() {
+        return if tb < t_max {
+            fresh((2.0 * tb).min(t_max))
+        } else {
+            None
+        };
+    }
+    if k == 0 {
+        return fresh(0.5 * usable[1].0);
+    }
+    let (l, r) = (usable[k - 1].0, usable[k + 1].0);
+    let mut best = (f64::INFINITY, tb);
+    for g in 0..=200 {
+        let t = l + (r - l) * g as f64 / 200.0;
+        let c = ctx.chi2_interp(sims, &usable, t);
+        if c < best.0 {
+            best = (c, t);
+        }
+    }
+    fresh(best.1).or_else(|| {
+        let t = if tb - l > r - tb {
+            0.5 * (l + tb)
+        } else {
+            0.5 * (tb + r)
+        };
+        fresh(t)
+    })
+}
+
+fn crit(dof: usize) -> f64 {
+    ChiSquared::new(dof.max(1) as f64)
+        .map(|c| c.inverse_cdf(0.95))
+        .unwrap_or(f64::INFINITY)
+}
+
+/// Fit one continuous candidate; see the module docs for the steps.
+fn fit(
+    ctx: &mut Ctx<'_>,
+    base_model: &Model,
+    p0: &[Prediction],
+    chi0: f64,
+    params: &[Param],
+    probes: &[f64],
+    refine: usize,
+) -> Result<Fit, String> {
+    let start = ctx.points;
+    let b: Vec<f64> = params.iter().map(|p| p.base).collect();
+    let n = ctx.meas.len();
+    let mut sims: Vec<Sim> = vec![(b.clone(), p0.to_vec(), chi0)];
+    let mut jac = vec![vec![0.0; params.len()]; n];
+    // One probe per key: a variety's copy of a parameter moves only that variety's rows, so the
+    // copies are stepped together and told apart by row.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (k, p) in params.iter().enumerate() {
+        match groups.iter_mut().find(|g| params[g[0]].keys == p.keys) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    for g in &groups {
+        let mut x = b.clone();
+        for &k in g {
+            let p = &params[k];
+            x[k] = (p.base + p.step(probes[k])).clamp(p.lo, p.hi);
+        }
+        let pr = ctx.predict(&model_at(base_model, params, &x))?;
+        for &k in g {
+            let h = x[k] - b[k];
+            for i in 0..n {
+                let mine = params[k].variety.is_empty() || params[k].variety == ctx.meas[i].variety;
+                jac[i][k] = if mine && h != 0.0 && pr[i].k > 0 && p0[i].k > 0 {
+                    (pr[i].mean - p0[i].mean) / h
+                } else {
+                    0.0
+                };
+            }
+        }
+        let c = ctx.chi2(&pr);
+        sims.push((x, pr, c));
+    }
+    let r: Vec<f64> = (0..n).map(|i| ctx.meas[i].mean - p0[i].mean).collect();
+    let lo: Vec<f64> = params.iter().map(|p| p.lo - p.base).collect();
+    let hi: Vec<f64> = params.iter().map(|p| p.hi - p.base).collect();
+    let d = bounded_lsq(&jac, &ctx.w, &r, &lo, &hi);
+    let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut line: Vec<(f64, usize)> = vec![(0.0, 0)];
+    if len > 0.0 {
+        // t along b + t d; the probes of a one-parameter candidate lie on the line too.
+        let t_max = (0..d.len())
+            .map(|k| {
+                if d[k] > 0.0 {
+                    hi[k] / d[k]
+                } else if d[k] < 0.0 {
+                    lo[k] / d[k]
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(4.0f64, f64::min);
+        if params.len() == 1 {
+            line.push(((sims[1].0[0] - b[0]) / d[0], 1));
+        }
+        let mut next = Some(1.0f64.min(t_max));
+        for _ in 0..=refine {
+            let Some(t) = next else { break };
+            let x: Vec<f64> = (0..b.len())
+                .map(|k| (b[k] + t * d[k]).clamp(params[k].lo, params[k].hi))
+                .collect();
+            let pr = ctx.predict(&model_at(base_model, params, &x))?;
+            let c = ctx.chi2(&pr);
+            sims.push((x, pr, c));
+            line.push((t, sims.len() - 1));
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            next = next_t(&sims, &line, ctx, t_max);
+        }
+    }
+    let best_sim = |sims: &[Sim]| {
+        (0..sims.len())
+            .min_by(|&a, &b| sims[a].2.total_cmp(&sims[b].2))
+            .unwrap_or(0)
+    };
+    let mut bi = best_sim(&sims);
+    // One parameter: the simulated rows scatter from point to point (the packings diverge
+    // however common the seeds), so the fit is the minimum of a smooth surrogate — each row's
+    // prediction a quadratic in x fitted through every simulated point — and the 95 % interval
+    // is that surrogate's Δχ² ≤ 3.84 profile; the minimum is then simulated, and its χ² is the
+    // one reported. (The smallest χ² among noisy points would be biased low and its
+    // interval far too narrow.) Several parameters: the best simulated point and the probe
+    // Jacobian's Fisher information — biased towards re-tuning, which makes the test harder
+    // for an effect to pass.
+    let unc: Vec<f64> = if params.len() == 1 {
+        // Span the surrogate over ±40 % of the best point, so its slope is measured over more
+        // than the point-to-point scatter.
+        let xb0 = sims[bi].0[0];
+        for f in [0.6, 1.4] {
+            let x = (xb0 * f).clamp(params[0].lo, params[0].hi);
+            if xb0 != 0.0 && !sims.iter().any(|s| (s.0[0] - x).abs() < 0.15 * xb0.abs()) {
+                let x = vec![x];
+                let pr = ctx.predict(&model_at(base_model, params, &x))?;
+                let c = ctx.chi2(&pr);
+                sims.push((x, pr, c));
+            }
+        }
+        let (xstar, half, tol) = {
+            let (xs, curve) = surrogate(ctx, &sims);
+            let p = &params[0];
+            let (xlo, xhi) = (
+                xs.first().copied().unwrap_or(p.lo),
+                xs.last().copied().unwrap_or(p.hi),
+            );
+            let (g0, g1) = (p.lo.max(xlo), p.hi.min(xhi + 0.5 * (xhi - xlo)));
+            let grid: Vec<(f64, f64)> = (0..=600)
+                .map(|g| {
+                    let x = g0 + (g1 - g0) * g as f64 / 600.0;
+                    (x, curve(x))
+                })
+                .collect();
+            let (xstar, cmin) = grid
+                .iter()
+                .copied()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((b[0], chi0));
+            let inside: Vec<f64> = grid
+                .iter()
+                .filter(|g| g.1 <= cmin + crit(1))
+                .map(|g| g.0)
+                .collect();
+            let half = match (inside.first(), inside.last()) {
+                (Some(a), Some(z)) => (xstar - a).abs().max((z - xstar).abs()),
+                _ => f64::INFINITY,
+            };
+            (xstar, half, 0.01 * (g1 - g0).abs().max(f64::MIN_POSITIVE))
+        };
+        match (0..sims.len()).find(|&s| (sims[s].0[0] - xstar).abs() <= tol) {
+            Some(s) => bi = s,
+            None => {
+                let x = vec![xstar];
+                let pr = ctx.predict(&model_at(base_model, params, &x))?;
+                let c = ctx.chi2(&pr);
+                sims.push((x, pr, c));
+                bi = sims.len() - 1;
+            }
+        }
+        vec![half]
+    } else {
+        let p = params.len();
+        let mut a = vec![vec![0.0; p]; p];
+        for x in 0..p {
+            for y in 0..p {
+                a[x][y] = (0..n).map(|i| ctx.w[i] * jac[i][x] * jac[i][y]).sum();
+            }
+        }
+        let _ = best_sim;
+        (0..p)
+            .map(|k| {
+                let mut aug: Vec<Vec<f64>> = a.clone();
+                for (x, row) in aug.iter_mut().enumerate() {
+                    row.push(if x == k { 1.0 } else { 0.0 });
+                }
+                solve(aug).map_or(f64::INFINITY, |col| 1.96 * col[k].max(0.0).sqrt())
+            })
+            .collect()
+    };
+    let (xb, _, cb) = sims[bi].clone();
+    let trace = sims
+        .iter()
+        .map(|(x, _, c)| {
+            let v: BTreeMap<&str, f64> = params
+                .iter()
+                .zip(x)
+                .map(|(p, v)| (p.label.as_str(), *v))
+                .collect();
+            json!({"at": v, "chi2": c})
+        })
+        .collect();
+    Ok(Fit {
+        x: xb,
+        chi2: cb,
+        unc,
+        points: ctx.points - start,
+        trace,
+    })
+}
+
+fn varieties(meas: &[Measurement]) -> Vec<String> {
+    let mut v: Vec<String> = meas.iter().map(|m| m.variety.clone()).collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// The value `key` has for `variety` in `model` (the file's, else the rig's resolved default).
+fn base_value(
+    meas: &[Measurement],
+    model: &Model,
+    store: &Path,
+    variety: &str,
+    key: &str,
+) -> Result<f64, String> {
+    if let Some(x) = model.parameters.get(&format!("{variety}/{key}")) {
+        return Ok(*x);
+    }
+    if let Some(x) = model.parameters.get(key) {
+        return Ok(*x);
+    }
+    for m in meas.iter().filter(|m| m.variety == variety) {
+        if let Some(v) = compare::resolved(m, model, store, key)? {
+            return v
+                .as_f64()
+                .ok_or_else(|| format!("{key} is not a number: {v}"));
+        }
+    }
+    Err(format!(
+        "{key}: no run of {variety} finished, so its value is unknown"
+    ))
+}
+
+fn params_for(
+    meas: &[Measurement],
+    model: &Model,
+    store: &Path,
+    keys: &[String],
+    lo: f64,
+    hi: f64,
+) -> Result<Vec<Param>, String> {
+    let vs = varieties(meas);
+    let mut out = Vec::new();
+    for v in &vs {
+        let base = base_value(meas, model, store, v, &keys[0])?;
+        let variety = if vs.len() > 1 {
+            v.clone()
+        } else {
+            String::new()
+        };
+        let label = if variety.is_empty() {
+            keys[0].clone()
+        } else {
+            format!("{variety}/{}", keys[0])
+        };
+        out.push(Param {
+            label,
+            variety,
+            keys: keys.to_vec(),
+            lo,
+            hi,
+            base: base.clamp(lo, hi),
+        });
+    }
+    Ok(out)
+}
+
+/// Run a diagnosis.
+///
+/// # Errors
+///
+/// Bad measurements, model or candidate names (the valid ones listed), a refused case.
+pub fn diagnose(
+    meas: &[Measurement],
+    model: &Model,
+    a: &DiagnoseArgs,
+) -> Result<Diagnosis, String> {
+    let t0 = std::time::Instant::now();
+    let reps = model.replicates.unwrap_or(3);
+    if reps < 2 {
+        return Err(format!(
+            "replicates = {reps}: at least 2 seeds per condition are needed for the predicted sd"
+        ));
+    }
+    let valid: Vec<&str> = EFFECTS
+        .iter()
+        .map(|e| e.name)
+        .chain([SHAPE_RESOLUTION])
+        .collect();
+    for e in &a.effects {
+        if !valid.contains(&e.as_str()) {
+            return Err(format!(
+                "--effects: {e:?} is not an effect (valid: {})",
+                valid.join(", ")
+            ));
+        }
+    }
+    let mut ctx = Ctx {
+        meas,
+        store: &a.store,
+        jobs: a.jobs,
+        w: Vec::new(),
+        points: 0,
+    };
+    let p0 = ctx.predict(model)?;
+    if p0.iter().any(|p| p.k == 0) {
+        return Err(
+            "the model has no prediction for some rows (every simulation of them failed): \
+             see `chufa compare` for which"
+                .into(),
+        );
+    }
+    // Weights from the base standard errors, kept for every candidate so that χ² values compare.
+    ctx.w = meas
+        .iter()
+        .zip(&p0)
+        .map(|(m, p)| 1.0 / (m.sd * m.sd / m.n + p.sd * p.sd / p.k as f64))
+        .collect();
+    let chi0 = ctx.chi2(&p0);
+    let cmp = compare::comparison(meas, &p0);
+    let limit = crit(meas.len());
+    let test = format!(
+        "likelihood ratio at 5 %: an effect of p parameters is missing if chi2(retune) - chi2(effect) > chi2_0.95(p); \
+         the model agrees if chi2 <= chi2_0.95(rows) = {limit:.2}"
+    );
+    let mut d = Diagnosis {
+        rows: meas.len(),
+        chi2: chi0,
+        rmse: cmp.rmse,
+        agreement_limit: limit,
+        agrees: chi0 <= limit,
+        candidates: Vec::new(),
+        verdict: "none".into(),
+        reason: String::new(),
+        test,
+        present: Vec::new(),
+        points: 0,
+        wall_time_s: 0.0,
+    };
+    if d.agrees {
+        d.reason = format!(
+            "the model agrees within the measurement uncertainty (chi2 {chi0:.2} <= {limit:.2})"
+        );
+        d.points = ctx.points;
+        d.wall_time_s = t0.elapsed().as_secs_f64();
+        return Ok(d);
+    }
+    let vs = varieties(meas);
+    // Which effects does the model have already?
+    let mut absent = Vec::new();
+    for e in EFFECTS {
+        let mut on = false;
+        for v in &vs {
+            for k in e.keys {
+                on |= base_value(meas, model, &a.store, v, k)? != 0.0;
+            }
+        }
+        if on {
+            d.present.push(e.name.to_string());
+        } else {
+            absent.push(e);
+        }
+    }
+    // Re-tuning.
+    let mut rt_params = Vec::new();
+    let mut rt_probes = Vec::new();
+    if a.retune.is_empty() {
+        for (k, lo, hi) in ALWAYS_RETUNED {
+            let ps = params_for(meas, model, &a.store, &[k.to_string()], *lo, *hi)?;
+            rt_probes.extend(ps.iter().map(|_| 0.1));
+            rt_params.extend(ps);
+        }
+        for e in EFFECTS
+            .iter()
+            .filter(|e| d.present.iter().any(|p| p == e.name))
+        {
+            let keys: Vec<String> = e.keys.iter().map(|k| k.to_string()).collect();
+            let ps = params_for(meas, model, &a.store, &keys, e.lo, e.hi)?;
+            rt_probes.extend(ps.iter().map(|_| e.probe));
+            rt_params.extend(ps);
+        }
+    } else {
+        for k in &a.retune {
+            let ps = params_for(
+                meas,
+                model,
+                &a.store,
+                std::slice::from_ref(k),
+                0.0,
+                f64::INFINITY,
+            )?;
+            rt_probes.extend(ps.iter().map(|p| 0.3 * p.base.abs().max(1e-3)));
+            rt_params.extend(ps);
+        }
+    }
+    let mut cands = Vec::new();
+    {
+        let f = fit(&mut ctx, model, &p0, chi0, &rt_params, &rt_probes, a.refine)?;
+        cands.push(candidate(RETUNE, "retune", model, &rt_params, f, chi0));
+    }
+    let wanted = |name: &str| a.effects.is_empty() || a.effects.iter().any(|e| e == name);
+    for e in absent.iter().filter(|e| wanted(e.name)) {
+        let keys: Vec<String> = e.keys.iter().map(|k| k.to_string()).collect();
+        let ps = params_for(meas, model, &a.store, &keys, e.lo, e.hi)?;
+        let probes: Vec<f64> = ps.iter().map(|_| e.probe).collect();
+        let f = fit(&mut ctx, model, &p0, chi0, &ps, &probes, a.refine)?;
+        cands.push(candidate(e.name, "effect", model, &ps, f, chi0));
+    }
+    for e in &a.effects {
+        if d.present.contains(e) {
+            eprintln!("note: {e} is already in the model: re-tuning fits it");
+        }
+    }
+    if wanted(SHAPE_RESOLUTION) {
+        let now = model.spheres.or(meas[0].spheres).unwrap_or(9);
+        let counts = chufa_seeds::by_key(&vs[0]).map_or(&[][..], |v| v.paper_sphere_counts());
+        // The next model up: the paper's counts, and 7 from equivalent spheres.
+        let next = if now < 7 {
+            Some(7)
+        } else {
+            counts.iter().copied().find(|&c| c > now)
+        };
+        if let Some(n) = next {
+            let mut m = model.clone();
+            m.spheres = Some(n);
+            let start = ctx.points;
+            let pr = ctx.predict(&m)?;
+            let c = ctx.chi2(&pr);
+            let f = Fit {
+                x: Vec::new(),
+                chi2: c,
+                unc: Vec::new(),
+                points: ctx.points - start,
+                trace: vec![json!({"at": {"spheres": n}, "chi2": c})],
+            };
+            let mut cand = candidate(SHAPE_RESOLUTION, "shape", &m, &[], f, chi0);
+            cand.fitted.insert("spheres".into(), n as f64);
+            cand.dof = 1;
+            cand.critical = crit(1);
+            cands.push(cand);
+        }
+    }
+    let rt_chi = cands[0].chi2;
+    for c in &mut cands {
+        c.gain_over_retune = rt_chi - c.chi2;
+        c.significant = c.kind != "retune" && c.gain_over_retune > c.critical;
+    }
+    cands.sort_by(|a, b| b.explained_fraction.total_cmp(&a.explained_fraction));
+    let winner = cands
+        .iter()
+        .filter(|c| c.significant)
+        .min_by(|a, b| a.chi2.total_cmp(&b.chi2));
+    match winner {
+        Some(w) => {
+            d.verdict = w.name.clone();
+            d.reason = format!(
+                "{} lowers chi2 from {chi0:.2} to {:.2}, {:.2} below re-tuning's {rt_chi:.2} (> {:.2})",
+                w.name, w.chi2, w.gain_over_retune, w.critical
+            );
+        }
+        None => {
+            d.reason = format!(
+                "no effect beats re-tuning (chi2 {rt_chi:.2}) by its chi2_0.95 margin; \
+                 re-tuning lowers chi2 from {chi0:.2} to {rt_chi:.2}"
+            );
+        }
+    }
+    d.candidates = cands;
+    d.points = ctx.points;
+    d.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(d)
+}
+
+fn candidate(
+    name: &str,
+    kind: &str,
+    model: &Model,
+    params: &[Param],
+    f: Fit,
+    chi0: f64,
+) -> Candidate {
+    let (x, unc, chi2) = (&f.x, &f.unc, f.chi2);
+    Candidate {
+        name: name.into(),
+        kind: kind.into(),
+        fitted: params
+            .iter()
+            .zip(x)
+            .map(|(p, v)| (p.label.clone(), *v))
+            .collect(),
+        uncertainty: params
+            .iter()
+            .zip(unc)
+            .map(|(p, v)| (p.label.clone(), *v))
+            .collect(),
+        chi2,
+        explained_fraction: if chi0 > 0.0 { 1.0 - chi2 / chi0 } else { 0.0 },
+        dof: params.len(),
+        gain_over_retune: 0.0,
+        critical: crit(params.len()),
+        significant: false,
+        points: f.points,
+        simulated: f.trace,
+        model: model_at(model, params, x),
+    }
+}
+
+impl Diagnosis {
+    /// The model `--apply` writes: the verdict's effect at its fit; with the verdict `none`,
+    /// the re-tuned model if re-tuning lowers χ² significantly (by χ²₀.₉₅ of its parameters),
+    /// else the model unchanged.
+    pub fn applied(&self, model: &Model) -> (Model, String) {
+        if let Some(c) = self.candidates.iter().find(|c| c.name == self.verdict) {
+            return (c.model.clone(), format!("{} enabled and fitted", c.name));
+        }
+        if let Some(c) = self.candidates.iter().find(|c| c.name == RETUNE)
+            && self.chi2 - c.chi2 > c.critical
+        {
+            return (
+                c.model.clone(),
+                "no effect is missing; the parameters re-tuned".into(),
+            );
+        }
+        (
+            model.clone(),
+            "no effect is missing; the model unchanged".into(),
+        )
+    }
+
+    fn text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "model: chi2 {:.2} over {} rows (agreement limit {:.2}), rmse {:.3}",
+            self.chi2, self.rows, self.agreement_limit, self.rmse
+        );
+        if !self.present.is_empty() {
+            let _ = writeln!(
+                s,
+                "effects the model has (re-tuned): {}",
+                self.present.join(", ")
+            );
+        }
+        if !self.candidates.is_empty() {
+            let _ = writeln!(
+                s,
+                "{:<20} {:>9} {:>9} {:>13} {:>8}  fitted (± 95 %)",
+                "candidate", "chi2", "explained", "vs retune", "margin"
+            );
+        }
+        for c in &self.candidates {
+            let fitted: Vec<String> = c
+                .fitted
+                .iter()
+                .map(|(k, v)| match c.uncertainty.get(k) {
+                    Some(u) => format!("{k} = {v:.4} ± {u:.3}"),
+                    None => format!("{k} = {v}"),
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "{:<20} {:>9.2} {:>8.1}% {:>13.2} {:>8.2}  {}{}",
+                c.name,
+                c.chi2,
+                100.0 * c.explained_fraction,
+                c.gain_over_retune,
+                c.critical,
+                fitted.join(", "),
+                if c.significant { "  (significant)" } else { "" }
+            );
+        }
+        let _ = writeln!(s, "verdict: {} — {}", self.verdict, self.reason);
+        let _ = writeln!(
+            s,
+            "{} parameter points simulated, {:.1} s",
+            self.points, self.wall_time_s
+        );
+        s
+    }
+}
+
+fn load_model(p: &Option<PathBuf>) -> Result<Model, String> {
+    match p {
+        Some(p) => compare::read_model(p),
+        None => Ok(Model::default()),
+    }
+}
+
+fn write_model(path: &Path, m: &Model, header: &str) -> Result<(), String> {
+    let body = toml::to_string_pretty(m).map_err(|e| e.to_string())?;
+    let text = format!("{header}{body}");
+    crate::files::write_atomic(path, text.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Run `chufa diagnose`.
+///
+/// # Errors
+///
+/// Bad input, for exit code 2.
+pub fn diagnose_cmd(a: DiagnoseArgs) -> Result<ExitCode, String> {
+    let meas = compare::load_measurements(&a.measurements)?;
+    let model = load_model(&a.model)?;
+    let d = diagnose(&meas, &model, &a)?;
+    if let Some(path) = &a.apply {
+        let (m, what) = d.applied(&model);
+        write_model(
+            path,
+            &m,
+            &format!(
+                "# chufa diagnose --apply: {what} (verdict {}; {})\n",
+                d.verdict, d.reason
+            ),
+        )?;
+        eprintln!("wrote {}: {what}", path.display());
+    }
+    if a.json {
+        crate::outln!(
+            "{}",
+            serde_json::to_string_pretty(&d).expect("serialisable")
+        );
+    } else {
+        crate::out!("{}", d.text());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `chufa improve`.
+#[derive(clap::Args)]
+pub struct ImproveArgs {
+    /// Diagnosis options (the measurements, model, candidates, store).
+    #[command(flatten)]
+    pub diagnose: DiagnoseArgs,
+    /// At most this many effects added.
+    #[arg(long, default_value_t = 3)]
+    pub steps: usize,
+    /// Folder for the model of each step (step_N.toml), improve.json and error.svg.
+    #[arg(long, default_value = "target/improve")]
+    pub out: PathBuf,
+}
+
+/// Run `chufa improve`: diagnose, apply, repeat until the verdict is `none`; then re-tune if
+/// that helps significantly.
+///
+/// # Errors
+///
+/// Bad input, for exit code 2.
+pub fn improve_cmd(a: ImproveArgs) -> Result<ExitCode, String> {
+    let meas = compare::load_measurements(&a.diagnose.measurements)?;
+    let mut model = load_model(&a.diagnose.model)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    let mut steps: Vec<Value> = Vec::new();
+    let mut errs: Vec<(f64, f64, f64)> = Vec::new();
+    for step in 0..=a.steps {
+        let d = diagnose(&meas, &model, &a.diagnose)?;
+        errs.push((step as f64, d.rmse, 0.0));
+        let (next, what) = d.applied(&model);
+        let changed = next != model;
+        crate::outln!(
+            "step {step}: rmse {:.3}, chi2/rows {:.2}; verdict {} — {}{}",
+            d.rmse,
+            d.chi2 / d.rows as f64,
+            d.verdict,
+            d.reason,
+            if changed {
+                format!("; next: {what}")
+            } else {
+                String::new()
+            }
+        );
+        steps.push(json!({
+            "step": step, "rmse": d.rmse, "chi2": d.chi2, "verdict": d.verdict,
+            "applied": if changed { what.clone() } else { String::new() },
+        }));
+        if !changed || step == a.steps {
+            break;
+        }
+        let path = a.out.join(format!("step_{}.toml", step + 1));
+        write_model(
+            &path,
+            &next,
+            &format!("# chufa improve step {}: {what}\n", step + 1),
+        )?;
+        model = next;
+        if d.verdict == "none" {
+            // Re-tuned: measure the error of the re-tuned model and stop.
+            let p = compare::predict(&meas, &model, &a.diagnose.store, a.diagnose.jobs)?;
+            let c = compare::comparison(&meas, &p);
+            errs.push(((step + 1) as f64, c.rmse, 0.0));
+            crate::outln!(
+                "step {}: rmse {:.3}, chi2/rows {:.2} (re-tuned); done",
+                step + 1,
+                c.rmse,
+                c.chi2_per_dof
+            );
+            steps.push(json!({"step": step + 1, "rmse": c.rmse, "chi2": c.chi2_per_dof * c.rows.len() as f64,
+                "verdict": "none", "applied": ""}));
+            break;
+        }
+    }
+    let final_model = a.out.join("final.toml");
+    write_model(&final_model, &model, "# chufa improve: the final model\n")?;
+    let series: Vec<Series<'_>> = vec![("rmse (units of the measured sd)", "#1f77b4", errs)];
+    let svg = xy_svg(
+        "chufa improve: the error after each step",
+        "step",
+        "rmse",
+        &series,
+    );
+    crate::files::write_atomic(&a.out.join("error.svg"), svg.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let j = json!({"steps": steps, "final_model": final_model.display().to_string()});
+    crate::files::write_atomic(
+        &a.out.join("improve.json"),
+        serde_json::to_string_pretty(&j)
+            .expect("serialisable")
+            .as_bytes(),
+    )
+    .map_err(|e| e.to_string())?;
+    if a.diagnose.json {
+        crate::outln!(
+            "{}",
+            serde_json::to_string_pretty(&j).expect("serialisable")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `chufa synth`.
+#[derive(clap::Args)]
+pub struct SynthArgs {
+    /// A measurements CSV whose rows name the conditions and quantities (its numbers are
+    /// replaced).
+    pub template: PathBuf,
+    /// The model that makes the data (TOML): the "truth", e.g. with an effect switched on.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Replicates (seeds) per condition; the measured sd is theirs, `n` their count.
+    #[arg(long, default_value_t = 4)]
+    pub replicates: u64,
+    /// The first run seed (keep it apart from the seeds a diagnosis runs, 1, 2, 3, ...).
+    #[arg(long, default_value_t = 1001)]
+    pub first_seed: u64,
+    /// Extra measurement noise, % of each mean (added to the mean and to the sd).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_pct: f64,
+    /// Seed of that noise.
+    #[arg(long, default_value_t = 1)]
+    pub noise_seed: u64,
+    /// Write the CSV here (atomically) instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Campaign store.
+    #[arg(long, default_value = "target/compare-store")]
+    pub store: PathBuf,
+    /// Simulations at a time.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+}
+
+/// Standard normal deviates from a splitmix64 stream (Box–Muller), deterministic per seed.
+fn normals(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = seed;
+    let mut next = || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let (u, v) = (next().max(1e-300), next());
+            (-2.0 * u.ln()).sqrt() * (2.0 * core::f64::consts::PI * v).cos()
+        })
+        .collect()
+}
+
+/// Run `chufa synth`: measurements made by a model, for testing a diagnosis on data whose
+/// missing effect is known.
+///
+/// # Errors
+///
+/// Bad input, for exit code 2.
+pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
+    if a.replicates < 2 {
+        return Err(format!(
+            "--replicates {}: at least 2 are needed for a measured sd",
+            a.replicates
+        ));
+    }
+    if !(0.0..=100.0).contains(&a.noise_pct) {
+        return Err(format!("--noise-pct {}: valid 0 to 100", a.noise_pct));
+    }
+    let meas = compare::load_measurements(&a.template)?;
+    let mut model = load_model(&a.model)?;
+    model.replicates = Some(a.replicates);
+    model.first_seed = Some(a.first_seed);
+    let p = compare::predict(&meas, &model, &a.store, a.jobs)?;
+    if let Some(i) = p.iter().position(|p| p.k < 2) {
+        return Err(format!(
+            "line {}: fewer than 2 simulations of this row finished",
+            meas[i].line
+        ));
+    }
+    let mut conds: Vec<String> = meas
+        .iter()
+        .flat_map(|m| m.conditions.keys().cloned())
+        .collect();
+    conds.sort();
+    conds.dedup();
+    let spheres = meas.iter().any(|m| m.spheres.is_some());
+    let mut s = String::from("rig,variety");
+    if spheres {
+        s.push_str(",spheres");
+    }
+    for c in &conds {
+        let _ = write!(s, ",{c}");
+    }
+    s.push_str(",quantity,mean,sd,n\n");
+    let z = normals(a.noise_seed, meas.len());
+    for ((m, p), z) in meas.iter().zip(&p).zip(z) {
+        let noise = a.noise_pct / 100.0 * p.mean.abs();
+        let mean = p.mean + z * noise;
+        let sd = (p.sd * p.sd + noise * noise)
+            .sqrt()
+            .max(1e-6 * p.mean.abs().max(1e-9));
+        let _ = write!(s, "{},{}", m.rig, m.variety);
+        if spheres {
+            let _ = write!(s, ",{}", m.spheres.map_or(String::new(), |n| n.to_string()));
+        }
+        for c in &conds {
+            let _ = write!(
+                s,
+                ",{}",
+                m.conditions.get(c).map_or(String::new(), |v| v.to_string())
+            );
+        }
+        let _ = writeln!(s, ",{},{mean},{sd},{}", m.quantity, p.k);
+    }
+    match &a.out {
+        Some(path) => crate::files::write_atomic(path, s.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?,
+        None => crate::out!("{s}"),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounded_least_squares_pins_a_parameter_at_its_bound() {
+        // r = J d with J = [[1, 0], [0, 1], [1, 1]] and d = (2, -3): unbounded it is recovered
+        // exactly; with d₁ ≥ -1 the first follows from the pinned second.
+        let j = vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 1.0]];
+        let w = vec![1.0; 3];
+        let r = vec![2.0, -3.0, -1.0];
+        let d = bounded_lsq(&j, &w, &r, &[-10.0, -10.0], &[10.0, 10.0]);
+        assert!((d[0] - 2.0).abs() < 1e-12 && (d[1] + 3.0).abs() < 1e-12);
+        let d = bounded_lsq(&j, &w, &r, &[-10.0, -1.0], &[10.0, 10.0]);
+        assert_eq!(d[1], -1.0);
+        // With d₁ = -1: minimise (2 - d₀)² + (-1 - d₀ + 1)² → d₀ = 1.
+        assert!((d[0] - 1.0).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn interpolation_is_piecewise_linear_and_extrapolates() {
+        let pts = [(0.0, 0.0), (1.0, 10.0), (2.0, 12.0)];
+        assert_eq!(interp(&pts, 0.5), 5.0);
+        assert_eq!(interp(&pts, 1.5), 11.0);
+        assert_eq!(interp(&pts, 3.0), 14.0);
+        assert_eq!(interp(&pts, -1.0), -10.0);
+    }
+
+    #[test]
+    fn chi_square_quantiles_are_the_tabulated_ones() {
+        // Tables: χ²₀.₉₅(1) = 3.841, (4) = 9.488, (8) = 15.507.
+        assert!((crit(1) - 3.841).abs() < 1e-3);
+        assert!((crit(4) - 9.488).abs() < 1e-3);
+        assert!((crit(8) - 15.507).abs() < 1e-3);
+    }
+
+    #[test]
+    fn synthetic_noise_is_standard_normal() {
+        let z = normals(7, 20_000);
+        let m = z.iter().sum::<f64>() / z.len() as f64;
+        let v = z.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / z.len() as f64;
+        // Standard errors at n = 20000: mean 0.007, variance 0.01; 4 of them.
+        assert!(m.abs() < 0.03 && (v - 1.0).abs() < 0.04, "{m} {v}");
+    }
+}

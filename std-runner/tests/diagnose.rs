@@ -1,0 +1,272 @@
+//! `chufa diagnose` on data with a hidden effect, as a user runs it: measurements made by
+//! `chufa synth` with an effect switched on that the base model lacks (other seeds than the
+//! diagnosis runs, so the data carry their own packing noise), then diagnose, `--apply` and
+//! compare; and a decoy made by the base model itself.
+//!
+//! CI size: equivalent-sphere seeds of Jinong 1 in the full-size rigs, fast profile, the
+//! direct shear cut to 6 mm of displacement (the peak comes at 3–5 mm) and a 60 mm pile box.
+//! The three tests share one campaign store and run one at a time (each diagnosis runs two
+//! simulations at a time, the machine has two cores).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn chufa() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_chufa"))
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("chufa-diagnose-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str], d: &Path) -> Vec<u8> {
+    let out = chufa()
+        .args(args)
+        .arg("--store")
+        .arg(d.join("store"))
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "chufa {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+fn json(args: &[&str], d: &Path) -> Value {
+    serde_json::from_slice(&run(args, d)).unwrap()
+}
+
+/// Direct shear at four normal stresses: peak, residual and loaded sample height.
+fn shear_template(d: &Path) -> &'static str {
+    let mut s = String::from(
+        "rig,variety,spheres,normal_stress_kpa,shear_displacement_mm,quantity,mean,sd,n\n",
+    );
+    for sigma in [25, 50, 100, 200] {
+        for q in [
+            "max_shear_stress_kpa",
+            "residual_shear_stress_kpa",
+            "sample_height_mm",
+        ] {
+            s.push_str(&format!("direct-shear,jinong1,1,{sigma},6,{q},1,1,1\n"));
+        }
+    }
+    std::fs::write(d.join("shear.csv"), s).unwrap();
+    "shear.csv"
+}
+
+/// A hidden-effect case.
+struct Hidden<'a> {
+    /// Measurement template (conditions and quantities).
+    template: &'a str,
+    /// The model that makes the data.
+    truth: &'a str,
+    /// The model diagnosed.
+    base: &'a str,
+    /// `--effects`.
+    effects: &'a str,
+    /// The effect hidden, its parameter and value.
+    effect: &'a str,
+    key: &'a str,
+    value: f64,
+}
+
+/// Checks every hidden-effect diagnosis must pass; returns the diagnosis.
+fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
+    let Hidden {
+        template,
+        truth,
+        base,
+        effects,
+        effect,
+        key,
+        value,
+    } = *h;
+    std::fs::write(d.join("truth.toml"), truth).unwrap();
+    std::fs::write(d.join("base.toml"), base).unwrap();
+    let meas = format!("{effect}.csv");
+    run(
+        &["synth", template, "--model", "truth.toml", "--out", &meas],
+        d,
+    );
+    let new = format!("{effect}.toml");
+    let g = json(
+        &[
+            "diagnose",
+            &meas,
+            "--model",
+            "base.toml",
+            "--effects",
+            effects,
+            "--json",
+            "--apply",
+            &new,
+        ],
+        d,
+    );
+    let c = &g["candidates"];
+    assert_eq!(g["verdict"], effect, "{g:#}");
+    assert_eq!(c[0]["name"], effect, "ranked first: {g:#}");
+    let fitted = c[0]["fitted"][key].as_f64().unwrap();
+    let unc = c[0]["uncertainty"][key].as_f64().unwrap();
+    assert!(
+        (fitted - value).abs() <= unc,
+        "{key}: fitted {fitted} ± {unc}, hidden {value}"
+    );
+    // The interval must say something: narrower than the value itself.
+    assert!(unc < value, "{key}: ± {unc} against {value}");
+    let before = json(&["compare", &meas, "--model", "base.toml", "--json"], d);
+    let after = json(&["compare", &meas, "--model", &new, "--json"], d);
+    let (b, a) = (
+        before["rmse"].as_f64().unwrap(),
+        after["rmse"].as_f64().unwrap(),
+    );
+    assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
+    g
+}
+
+#[test]
+fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = dir();
+    let t = shear_template(&d);
+    // Adhesion (simplified JKR, 400 J/m², a pull-off of 5.6 N between two mean seeds): the
+    // poured sample stays loose at low stress (25.4 against 21.5 mm at 25 kPa) and gains
+    // strength at 25–100 kPa; raising the friction steepens the whole locus instead, and
+    // linear cohesion (∝ overlap) acts mostly at high stress.
+    let g = hidden(
+        &d,
+        &Hidden {
+            template: t,
+            truth: "spheres = 1\n[parameters]\n\"seed_seed.adhesion_j_m2\" = 400\n",
+            base: "spheres = 1\nreplicates = 4\n",
+            effects: "adhesion,cohesion",
+            effect: "adhesion",
+            key: "seed_seed.adhesion_j_m2",
+            value: 400.0,
+        },
+    );
+    let retune = g["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "retune")
+        .unwrap();
+    assert!(
+        retune["explained_fraction"].as_f64().unwrap()
+            < g["candidates"][0]["explained_fraction"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = dir();
+    std::fs::write(
+        d.join("heap.csv"),
+        "rig,variety,spheres,box_mm,box_length_mm,box_height_mm,quantity,mean,sd,n\n\
+         pile,jinong1,1,60,,,angle_of_repose_deg,1,1,1\n\
+         bulk-density,jinong1,1,,50,50,bulk_density_kg_m3,1,1,1\n",
+    )
+    .unwrap();
+    // Spheres without rolling resistance roll flat (angles of 0–1°); with μr = 0.04 on every
+    // contact they stand at about 25°. Re-tuning friction cannot stop a sphere rolling.
+    hidden(
+        &d,
+        &Hidden {
+            template: "heap.csv",
+            truth: "spheres = 1\n[parameters]\n\"seed_seed.rolling_friction\" = 0.04\n\"seed_box.rolling_friction\" = 0.04\n",
+            base: "spheres = 1\nreplicates = 3\n[parameters]\n\"seed_seed.rolling_friction\" = 0\n\"seed_box.rolling_friction\" = 0\n",
+            effects: "rolling_resistance,adhesion",
+            effect: "rolling_resistance",
+            key: "seed_seed.rolling_friction",
+            value: 0.04,
+        },
+    );
+}
+
+#[test]
+fn a_decoy_made_by_the_base_model_gives_the_verdict_none() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = dir();
+    let t = shear_template(&d);
+    std::fs::write(d.join("plain.toml"), "spheres = 1\nreplicates = 4\n").unwrap();
+    // The base model's own data, from other seeds and with 2 % instrument noise on top.
+    run(
+        &[
+            "synth",
+            t,
+            "--model",
+            "plain.toml",
+            "--noise-pct",
+            "2",
+            "--out",
+            "decoy.csv",
+        ],
+        &d,
+    );
+    let g = json(
+        &[
+            "diagnose",
+            "decoy.csv",
+            "--model",
+            "plain.toml",
+            "--effects",
+            "adhesion,cohesion",
+            "--json",
+        ],
+        &d,
+    );
+    assert_eq!(g["verdict"], "none", "{g:#}");
+    // A second call reruns nothing (every case is in the store) and says the same.
+    let again = json(
+        &[
+            "diagnose",
+            "decoy.csv",
+            "--model",
+            "plain.toml",
+            "--effects",
+            "adhesion,cohesion",
+            "--json",
+        ],
+        &d,
+    );
+    assert_eq!(again["verdict"], "none");
+    assert_eq!(again["chi2"], g["chi2"], "cached runs give the same χ²");
+}
+
+#[test]
+fn bad_diagnose_input_is_refused_with_the_valid_names() {
+    let d = dir();
+    std::fs::write(
+        d.join("one.csv"),
+        "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.01,3\n",
+    )
+    .unwrap();
+    let out = chufa()
+        .current_dir(&d)
+        .args(["diagnose", "one.csv", "--effects", "magic"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("magic") && e.contains("adhesion, cohesion"),
+        "{e}"
+    );
+    let out = chufa()
+        .current_dir(&d)
+        .args(["synth", "one.csv", "--replicates", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--replicates 1"));
+}
