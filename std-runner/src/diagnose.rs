@@ -84,6 +84,28 @@ pub const EFFECTS: &[EffectDef] = &[
     },
 ];
 
+/// The built-in effects and those the running binary's plugins add ([`crate::App`]).
+pub fn all_effects() -> Vec<EffectDef> {
+    static PLUGINS: std::sync::OnceLock<Vec<EffectDef>> = std::sync::OnceLock::new();
+    let plugins = PLUGINS.get_or_init(|| {
+        crate::plugin::registered()
+            .iter()
+            .map(|e| {
+                let p = e.parameter();
+                EffectDef {
+                    name: e.name(),
+                    doc: e.doc(),
+                    keys: Box::leak(vec![p.key].into_boxed_slice()),
+                    lo: 0.0,
+                    hi: p.max,
+                    probe: p.probe,
+                }
+            })
+            .collect()
+    });
+    EFFECTS.iter().chain(plugins).copied().collect()
+}
+
 /// The discrete candidate: more filling spheres (the next count of the paper's models).
 pub const SHAPE_RESOLUTION: &str = "shape_resolution";
 
@@ -763,7 +785,8 @@ pub fn diagnose(
             "replicates = {reps}: at least 2 seeds per condition are needed for the predicted sd"
         ));
     }
-    let valid: Vec<&str> = EFFECTS
+    let effects = all_effects();
+    let valid: Vec<&str> = effects
         .iter()
         .map(|e| e.name)
         .chain([SHAPE_RESOLUTION])
@@ -829,7 +852,7 @@ pub fn diagnose(
     let vs = varieties(meas);
     // Which effects does the model have already?
     let mut absent = Vec::new();
-    for e in EFFECTS {
+    for e in &effects {
         let mut on = false;
         for v in &vs {
             for k in e.keys {
@@ -851,7 +874,7 @@ pub fn diagnose(
             rt_probes.extend(ps.iter().map(|_| 0.1));
             rt_params.extend(ps);
         }
-        for e in EFFECTS
+        for e in effects
             .iter()
             .filter(|e| d.present.iter().any(|p| p == e.name))
         {

@@ -22,6 +22,7 @@ macro_rules! out {
     }};
 }
 
+pub(crate) mod app;
 pub mod bench;
 pub mod checkpoint;
 pub mod compare;
@@ -33,10 +34,12 @@ pub mod files;
 pub mod output;
 pub mod parallel;
 pub mod params;
+pub mod plugin;
 pub mod progress;
 pub mod seeds_cli;
 pub mod storage;
 pub mod validate;
 
 pub use execute::{Outcome, RunError, execute, execute_from};
+pub use plugin::{App, UserEffect};
 pub use storage::{Capacity, HeapStorage};
