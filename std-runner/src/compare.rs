@@ -41,6 +41,7 @@ pub struct CompareArgs {
 /// A model file:
 /// ```toml
 /// spheres = 9          # default: the row's `spheres`, else 9
+/// spheres_by_variety = { jinong2 = 11 }   # per variety (wins)
 /// profile = "fast"     # or "paper"
 /// replicates = 3       # seeds per condition
 /// first_seed = 1       # the run seeds are first_seed, first_seed + 1, ...
@@ -56,6 +57,9 @@ pub struct CompareArgs {
 pub struct Model {
     /// Spheres per seed.
     pub spheres: Option<usize>,
+    /// Spheres per seed of one variety (wins over `spheres`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub spheres_by_variety: BTreeMap<String, usize>,
     /// `fast` or `paper`.
     pub profile: Option<String>,
     /// Seeds per condition.
@@ -142,6 +146,17 @@ impl Model {
         Ok(())
     }
 
+    /// The sphere count a row runs with: the variety's entry, else the model's, else the
+    /// row's, else 9.
+    pub fn spheres_for(&self, m: &Measurement) -> usize {
+        self.spheres_by_variety
+            .get(&m.variety)
+            .copied()
+            .or(self.spheres)
+            .or(m.spheres)
+            .unwrap_or(9)
+    }
+
     /// The run seeds of one condition.
     pub fn seeds(&self) -> std::ops::RangeInclusive<u64> {
         let first = self.first_seed.unwrap_or(1);
@@ -186,7 +201,7 @@ pub fn predict(
             specs.push(CaseSpec {
                 rig: m.rig.clone(),
                 variety: m.variety.clone(),
-                spheres: model.spheres.or(m.spheres).unwrap_or(9),
+                spheres: model.spheres_for(m),
                 profile: profile.clone(),
                 seed,
                 set,
@@ -242,7 +257,7 @@ pub fn resolved(
     let spec = CaseSpec {
         rig: m.rig.clone(),
         variety: m.variety.clone(),
-        spheres: model.spheres.or(m.spheres).unwrap_or(9),
+        spheres: model.spheres_for(m),
         profile,
         seed: *model.seeds().start(),
         set,

@@ -916,17 +916,20 @@ pub fn diagnose(
         }
     }
     if wanted(SHAPE_RESOLUTION) {
-        let now = model.spheres.or(meas[0].spheres).unwrap_or(9);
-        let counts = chufa_seeds::by_key(&vs[0]).map_or(&[][..], |v| v.paper_sphere_counts());
-        // The next model up: the paper's counts, and 7 from equivalent spheres.
-        let next = if now < 7 {
-            Some(7)
-        } else {
-            counts.iter().copied().find(|&c| c > now)
-        };
-        if let Some(n) = next {
-            let mut m = model.clone();
-            m.spheres = Some(n);
+        // The next model up for each variety: its smallest paper count above the current one
+        // (from equivalent spheres, its smallest); varieties at their finest stay.
+        let mut m = model.clone();
+        let mut at = BTreeMap::new();
+        for v in &vs {
+            let row = meas.iter().find(|r| &r.variety == v).unwrap_or(&meas[0]);
+            let now = model.spheres_for(row);
+            let counts = chufa_seeds::by_key(v).map_or(&[][..], |x| x.paper_sphere_counts());
+            if let Some(n) = counts.iter().copied().find(|&c| c > now) {
+                m.spheres_by_variety.insert(v.clone(), n);
+                at.insert(v.clone(), n);
+            }
+        }
+        if !at.is_empty() {
             let start = ctx.points;
             let pr = ctx.predict(&m)?;
             let c = ctx.chi2(&pr);
@@ -935,10 +938,17 @@ pub fn diagnose(
                 chi2: c,
                 unc: Vec::new(),
                 points: ctx.points - start,
-                trace: vec![json!({"at": {"spheres": n}, "chi2": c})],
+                trace: vec![json!({"at": at, "chi2": c})],
             };
             let mut cand = candidate(SHAPE_RESOLUTION, "shape", &m, &[], f, chi0);
-            cand.fitted.insert("spheres".into(), n as f64);
+            for (v, n) in &at {
+                let key = if vs.len() > 1 {
+                    format!("{v}/spheres")
+                } else {
+                    "spheres".into()
+                };
+                cand.fitted.insert(key, *n as f64);
+            }
             cand.dof = 1;
             cand.critical = crit(1);
             cands.push(cand);

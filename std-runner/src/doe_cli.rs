@@ -2064,6 +2064,11 @@ fn result_path(results_dir: &Path, hash: &str) -> PathBuf {
     results_dir.join(format!("{hash}.json"))
 }
 
+/// Where a case that failed as a simulation (exit 3) keeps its message; delete it to retry.
+fn failed_path(results_dir: &Path, hash: &str) -> PathBuf {
+    results_dir.join(format!("{hash}.failed"))
+}
+
 fn read_result(results_dir: &Path, hash: &str) -> Result<Value, String> {
     let path = result_path(results_dir, hash);
     let text = read_text(&path)?;
@@ -2417,6 +2422,14 @@ fn execute_cases(
                                 interrupted.store(true, Ordering::SeqCst);
                             }
                             _ => {
+                                // A simulation failure (exit 3) is as deterministic as a
+                                // result: record it, so that a second call does not rerun it.
+                                if f.code == Some(3) {
+                                    let _ = crate::files::write_atomic(
+                                        &failed_path(&cases_dir.with_file_name("results"), hash),
+                                        f.stderr.as_bytes(),
+                                    );
+                                }
                                 let (run, rep) = labels.get(hash).copied().unwrap_or((0, 0));
                                 let message = format!(
                                     "case {hash} (design run {run}, replicate {rep}) failed: {}",
@@ -2727,10 +2740,23 @@ pub fn run_cases(
     }
     let mut pending: Vec<&str> = Vec::new();
     for (i, h) in hashes.iter().enumerate() {
-        if !result_path(&results_dir, h).exists() && !pending.contains(&h.as_str()) {
+        if !result_path(&results_dir, h).exists()
+            && !failed_path(&results_dir, h).exists()
+            && !pending.contains(&h.as_str())
+        {
             pending.push(h);
             labels.insert(h, (i + 1, specs[i].seed as usize));
         }
+    }
+    let known_failed = hashes
+        .iter()
+        .filter(|h| failed_path(&results_dir, h).exists())
+        .count();
+    if known_failed > 0 {
+        eprintln!(
+            "note: {known_failed} case(s) failed as simulations in an earlier call and are not rerun (their messages: {}/*.failed; delete them to retry)",
+            results_dir.display()
+        );
     }
     let done = hashes.len() - pending.len();
     let report = execute_cases(

@@ -191,6 +191,36 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             value: 0.04,
         },
     );
+    // `improve` runs the same loop: it adds rolling resistance, then the model agrees (the
+    // first steps are the runs above, cached).
+    let text = String::from_utf8(run(
+        &[
+            "improve",
+            "rolling_resistance.csv",
+            "--model",
+            "base.toml",
+            "--effects",
+            "rolling_resistance,adhesion",
+            "--out",
+            "improve",
+        ],
+        &d,
+    ))
+    .unwrap();
+    assert!(
+        text.contains("step 0:") && text.contains("verdict rolling_resistance"),
+        "{text}"
+    );
+    assert!(
+        text.contains("step 1:") && text.contains("verdict none"),
+        "{text}"
+    );
+    let j: Value =
+        serde_json::from_slice(&std::fs::read(d.join("improve/improve.json")).unwrap()).unwrap();
+    let steps = j["steps"].as_array().unwrap();
+    let rmse = |k: usize| steps[k]["rmse"].as_f64().unwrap();
+    assert!(rmse(steps.len() - 1) <= 0.5 * rmse(0), "{j:#}");
+    assert!(d.join("improve/error.svg").exists() && d.join("improve/final.toml").exists());
 }
 
 #[test]

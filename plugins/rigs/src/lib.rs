@@ -12,6 +12,8 @@
 //!   sheared; peak shear stress, and [`direct_shear::mohr_coulomb`] over several stresses.
 //! - [`Pile`] and [`BulkDensity`]: the verification tests of Section 6 (angle of repose in a
 //!   120 mm PMMA cube whose baffle rises; bulk density of a scraped 75 × 75 × 65 mm box).
+//! - [`SeedMeter`]: a vertical air-suction disc seed meter (issue 8) with its [`Suction`] hook;
+//!   release and landing events and the ISO 7256-1 spacing indices ([`iso_indices`]).
 //! - [`pour`]: filling containers with a seed population (normal in volume).
 #![no_std]
 
@@ -21,6 +23,7 @@ pub mod free_fall;
 pub mod incline;
 pub mod pendulum;
 pub mod pour;
+pub mod seed_meter;
 pub mod settled_box;
 pub mod splitmix;
 
@@ -30,5 +33,6 @@ pub use free_fall::{FreeFall, Overrides};
 pub use incline::Incline;
 pub use pendulum::Pendulum;
 pub use pour::{Pour, Region};
+pub use seed_meter::{IsoIndices, Landing, SeedMeter, SeedMeterParams, Suction, iso_indices};
 pub use settled_box::{Particle, SettledBox};
 pub use splitmix::SplitMix64;
