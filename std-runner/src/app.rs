@@ -421,6 +421,87 @@ const PENDULUM: &[Spec] = &[
 ];
 
 /// The incline rig's parameters.
+/// The seed meter's parameters (defaults: `chufa_rigs::SeedMeterParams::default()`).
+const SEED_METER: &[Spec] = &[
+    Spec {
+        key: "disc_rpm",
+        unit: "rpm",
+        default: "30",
+        kind: number(0.0, true, 200.0, false),
+        doc: "disc speed (a list such as 10,20,30,40 sweeps it)",
+    },
+    Spec {
+        key: "holes",
+        unit: "1",
+        default: "12",
+        kind: number(1.0, false, 64.0, false),
+        doc: "suction holes on the pitch circle",
+    },
+    Spec {
+        key: "hole_diameter_mm",
+        unit: "mm",
+        default: "5",
+        kind: number(0.0, true, 50.0, false),
+        doc: "hole diameter (below the seed's)",
+    },
+    Spec {
+        key: "pitch_radius_mm",
+        unit: "mm",
+        default: "60",
+        kind: number(0.0, true, 500.0, false),
+        doc: "radius of the circle of hole centres",
+    },
+    Spec {
+        key: "vacuum_kpa",
+        unit: "kPa",
+        default: "4",
+        kind: number(0.0, false, 100.0, false),
+        doc: "pressure difference across a covered hole; suction = vacuum x hole area",
+    },
+    Spec {
+        key: "cutoff_angle_deg",
+        unit: "deg",
+        default: "90",
+        kind: number(0.0, true, 360.0, true),
+        doc: "angle from the top, in the direction of rotation, where suction ends",
+    },
+    Spec {
+        key: "travel_speed_kmh",
+        unit: "km/h",
+        default: "6",
+        kind: number(0.0, true, 50.0, false),
+        doc: "planter travel speed over the ground",
+    },
+    Spec {
+        key: "drop_height_mm",
+        unit: "mm",
+        default: "150",
+        kind: number(0.0, true, 2000.0, false),
+        doc: "height of the ground below the hole centre at the cut-off",
+    },
+    Spec {
+        key: "seeds",
+        unit: "1",
+        default: "60",
+        kind: number(1.0, false, 200.0, false),
+        doc: "seeds in the hopper",
+    },
+    Spec {
+        key: "revolutions",
+        unit: "1",
+        default: "2",
+        kind: number(0.0, true, 100.0, false),
+        doc: "disc revolutions measured after the lead-in",
+    },
+    Spec {
+        key: "dt_s",
+        unit: "s",
+        default: "auto",
+        kind: number(0.0, true, 1e-3, false),
+        doc: "time step (auto: paper 5e-7; fast 0.3 of the seed's Rayleigh step)",
+    },
+];
+
 const INCLINE: &[Spec] = &[
     PLATE,
     Spec {
@@ -668,6 +749,11 @@ const RIGS: &[(&str, &[&[Spec]], &str)] = &[
         "seed-seed impact at the bottom of a pendulum swing; restitution by eq. 7",
     ),
     (
+        "seed-meter",
+        &[SEED_METER],
+        "vertical air-suction disc meter: seeds held on rotating holes, released at the cut-off, sown on moving ground; ISO 7256-1 indices",
+    ),
+    (
         "incline",
         &[INCLINE],
         "nine seeds fixed to a plate on a tilting plate; friction = tan of the sliding angle (eq. 8)",
@@ -686,7 +772,7 @@ fn rig_specs(name: &str) -> Result<Vec<Spec>, BadInput> {
             v
         })
         .ok_or_else(|| {
-            BadInput(format!("unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline; `chufa bench` runs the settled box)"))
+            BadInput(format!("unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline, seed-meter; `chufa bench` runs the settled box)"))
         })
 }
 
@@ -699,6 +785,7 @@ enum AnyRig {
     DirectShear(Box<chufa_rigs::DirectShear>),
     Pile(Box<chufa_rigs::Pile>),
     BulkDensity(Box<chufa_rigs::BulkDensity>),
+    SeedMeter(Box<chufa_rigs::SeedMeter>),
 }
 
 macro_rules! each_rig {
@@ -710,6 +797,7 @@ macro_rules! each_rig {
             AnyRig::DirectShear($r) => $e,
             AnyRig::Pile($r) => $e,
             AnyRig::BulkDensity($r) => $e,
+            AnyRig::SeedMeter($r) => $e,
         }
     };
 }
@@ -768,6 +856,7 @@ impl AnyRig {
             AnyRig::DirectShear(r) => r.dt,
             AnyRig::Pile(r) => r.open_box.dt,
             AnyRig::BulkDensity(r) => r.open_box.dt,
+            AnyRig::SeedMeter(r) => r.dt,
         }
     }
     fn set_dt(&mut self, dt: f64) {
@@ -778,6 +867,7 @@ impl AnyRig {
             AnyRig::DirectShear(r) => r.dt = dt,
             AnyRig::Pile(r) => r.open_box.dt = dt,
             AnyRig::BulkDensity(r) => r.open_box.dt = dt,
+            AnyRig::SeedMeter(r) => r.dt = dt,
         }
     }
 
@@ -866,6 +956,11 @@ impl AnyRig {
                 "bulk_density_kg_m3",
                 f64::NAN,
                 "the paper plots its measured densities (Figure 24) without the numbers",
+            ),
+            AnyRig::SeedMeter(_) => (
+                "quality_of_feed_index",
+                f64::NAN,
+                "the paper has no seed-meter measurement (its stated next step)",
             ),
         }
     }
@@ -1000,7 +1095,11 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let j = sweep_json(rig, &key, &results, reqs[0].variety.as_str());
     if let Some(dir) = &a.out {
         let text = serde_json::to_string_pretty(&j).expect("serialisable") + "\n";
-        if let Err(e) = files::write_atomic(&dir.join("result.json"), text.as_bytes()) {
+        let (csv, svg) = sweep_table(rig, &key, &results);
+        let written = files::write_atomic(&dir.join("result.json"), text.as_bytes())
+            .and_then(|()| files::write_atomic(&dir.join("sweep.csv"), csv.as_bytes()))
+            .and_then(|()| files::write_atomic(&dir.join("sweep.svg"), svg.as_bytes()));
+        if let Err(e) = written {
             eprintln!("error: writing into --out {}: {e}", dir.display());
             return Ok(ExitCode::from(3));
         }
@@ -1024,6 +1123,63 @@ fn print_json(json_out: bool, j: Option<&Value>) {
     if let (true, Some(j)) = (json_out, j) {
         crate::outln!("{}", serde_json::to_string_pretty(j).expect("serialisable"));
     }
+}
+
+/// A sweep as a table (`sweep.csv`: the swept key, then every output of each case) and a plot
+/// (`sweep.svg`: the seed meter's ISO 7256-1 indices, or each rig's first output, against the
+/// swept key).
+fn sweep_table(rig: &str, key: &str, cases: &[Value]) -> (String, String) {
+    let outs: Vec<String> = cases
+        .first()
+        .and_then(|c| c["outputs"].as_object())
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default();
+    let mut csv = format!("{key},{}\n", outs.join(","));
+    let x = |c: &Value| c["parameters"][key]["value"].as_f64().unwrap_or(f64::NAN);
+    for c in cases {
+        let row: Vec<String> = outs
+            .iter()
+            .map(|k| {
+                c["outputs"][k]
+                    .as_f64()
+                    .map_or(String::new(), |v| v.to_string())
+            })
+            .collect();
+        csv.push_str(&format!("{},{}\n", x(c), row.join(",")));
+    }
+    let plotted: Vec<&str> = if rig == "seed-meter" {
+        vec![
+            "quality_of_feed_index",
+            "multiples_index",
+            "miss_index",
+            "precision",
+        ]
+    } else {
+        outs.first().map(|s| vec![s.as_str()]).unwrap_or_default()
+    };
+    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+    let pts: Vec<Vec<(f64, f64, f64)>> = plotted
+        .iter()
+        .map(|k| {
+            cases
+                .iter()
+                .filter_map(|c| Some((x(c), c["outputs"][*k].as_f64()?, 0.0)))
+                .collect()
+        })
+        .collect();
+    let series: Vec<crate::validate::Series<'_>> = plotted
+        .iter()
+        .zip(&pts)
+        .zip(colours.iter().cycle())
+        .map(|((k, p), c)| (*k, *c, p.clone()))
+        .collect();
+    let y = if rig == "seed-meter" {
+        "%"
+    } else {
+        plotted.first().copied().unwrap_or("")
+    };
+    let svg = crate::validate::xy_svg(&format!("{rig}: against {key}"), key, y, &series);
+    (csv, svg)
 }
 
 /// The JSON of a sweep: every case, and for direct shear over normal stresses the Mohr-Coulomb
@@ -1165,6 +1321,26 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             )
             .map_err(bad)?;
             (AnyRig::Pendulum(p), 0.05)
+        }
+        "seed-meter" => {
+            let d = chufa_rigs::SeedMeterParams::default();
+            let count = |k: &str, dflt: usize| n(k).map_or(dflt, |x| x.round() as usize);
+            let p = chufa_rigs::SeedMeterParams {
+                disc_rpm: n("disc_rpm").unwrap_or(d.disc_rpm),
+                holes: count("holes", d.holes),
+                hole_diameter_mm: n("hole_diameter_mm").unwrap_or(d.hole_diameter_mm),
+                pitch_radius_mm: n("pitch_radius_mm").unwrap_or(d.pitch_radius_mm),
+                vacuum_kpa: n("vacuum_kpa").unwrap_or(d.vacuum_kpa),
+                cutoff_angle_deg: n("cutoff_angle_deg").unwrap_or(d.cutoff_angle_deg),
+                travel_speed_kmh: n("travel_speed_kmh").unwrap_or(d.travel_speed_kmh),
+                drop_height_mm: n("drop_height_mm").unwrap_or(d.drop_height_mm),
+                seeds: count("seeds", d.seeds),
+                revolutions: n("revolutions").unwrap_or(d.revolutions),
+                ..d
+            };
+            let m = chufa_rigs::SeedMeter::with_variety(variety, p, req.seed)
+                .map_err(|e| BadInput(format!("seed-meter: {e}")))?;
+            (AnyRig::SeedMeter(Box::new(m)), 0.3)
         }
         "incline" => {
             let i = chufa_rigs::Incline::new(
@@ -1387,68 +1563,73 @@ fn drive(
     let mut io_error = None;
     let mut interrupted_at = None;
     let bar = crate::progress::Progress::new(json_out, ff.name());
-    let result = execute_from(
-        &mut ff,
-        &effects_model(&req.params),
-        &threads,
-        resume.as_ref().map(|c| &c.world),
-        |w, rig| {
-            bar.update(w.step_count(), rig.max_steps(w), w.time());
-            if let Some(every) = trace_every.filter(|&e| e > 0 && w.step_count() % e == 0) {
-                let mut v = vec![0.0; rig.series().len()];
-                rig.sample(w, &mut v);
-                let cols: Vec<String> = rig
-                    .series()
-                    .iter()
-                    .zip(&v)
-                    .map(|(s, x)| format!("{}={x:.5}", s.key))
-                    .collect();
-                eprintln!(
-                    "step {} t={:.5} s phase={} ke={:.3e} J {}",
-                    w.step_count(),
-                    w.time(),
-                    rig.phase(),
-                    w.kinetic_energy(),
-                    cols.join(" ")
-                );
-                let _ = every;
+    // A rig's own hooks (the seed meter's suction); the others step with `()`, which lets the
+    // core fuse the force sum with the second half-kick.
+    let suction = match &ff {
+        AnyRig::SeedMeter(m) => Some(m.suction()),
+        _ => None,
+    };
+    let model = effects_model(&req.params);
+    let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
+        bar.update(w.step_count(), rig.max_steps(w), w.time());
+        if let Some(every) = trace_every.filter(|&e| e > 0 && w.step_count() % e == 0) {
+            let mut v = vec![0.0; rig.series().len()];
+            rig.sample(w, &mut v);
+            let cols: Vec<String> = rig
+                .series()
+                .iter()
+                .zip(&v)
+                .map(|(s, x)| format!("{}={x:.5}", s.key))
+                .collect();
+            eprintln!(
+                "step {} t={:.5} s phase={} ke={:.3e} J {}",
+                w.step_count(),
+                w.time(),
+                rig.phase(),
+                w.kinetic_energy(),
+                cols.join(" ")
+            );
+            let _ = every;
+        }
+        if let Some(f) = files.as_mut() {
+            if let Err(e) = f.observe(w, rig) {
+                io_error = Some(e);
+                return false;
             }
-            if let Some(f) = files.as_mut() {
-                if let Err(e) = f.observe(w, rig) {
+            let step = w.step_count();
+            let stop = interrupt.load(Ordering::Relaxed) || stop_after.is_some_and(|n| step >= n);
+            if stop || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0) {
+                let mut state = [0.0; chufa_core::MAX_RIG_STATE];
+                let n = rig.save_state(&mut state);
+                let ck = RunCheckpoint {
+                    chufa_version: env!("CARGO_PKG_VERSION").to_string(),
+                    run: req.clone(),
+                    world: checkpoint::WorldState::capture(w),
+                    rig_state: state[..n].to_vec(),
+                    files: f.state(),
+                };
+                if let Err(e) = checkpoint::write(&f.dir().join("checkpoint.bin"), &ck) {
                     io_error = Some(e);
                     return false;
                 }
-                let step = w.step_count();
-                let stop =
-                    interrupt.load(Ordering::Relaxed) || stop_after.is_some_and(|n| step >= n);
-                if stop
-                    || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0)
-                {
-                    let mut state = [0.0; chufa_core::MAX_RIG_STATE];
-                    let n = rig.save_state(&mut state);
-                    let ck = RunCheckpoint {
-                        chufa_version: env!("CARGO_PKG_VERSION").to_string(),
-                        run: req.clone(),
-                        world: checkpoint::WorldState::capture(w),
-                        rig_state: state[..n].to_vec(),
-                        files: f.state(),
-                    };
-                    if let Err(e) = checkpoint::write(&f.dir().join("checkpoint.bin"), &ck) {
-                        io_error = Some(e);
-                        return false;
-                    }
-                }
-                if stop {
-                    interrupted_at = Some(step);
-                    return false;
-                }
-            } else if interrupt.load(Ordering::Relaxed) {
-                interrupted_at = Some(w.step_count());
+            }
+            if stop {
+                interrupted_at = Some(step);
                 return false;
             }
-            true
-        },
-    );
+        } else if interrupt.load(Ordering::Relaxed) {
+            interrupted_at = Some(w.step_count());
+            return false;
+        }
+        true
+    };
+    let start = resume.as_ref().map(|c| &c.world);
+    let result = match suction {
+        Some(mut hooks) => {
+            crate::execute_hooked(&mut ff, &model, &mut hooks, &threads, start, on_step)
+        }
+        None => execute_from(&mut ff, &model, &threads, start, on_step),
+    };
     bar.finish();
     if let Some(e) = io_error {
         eprintln!("error: writing into --out: {e}");

@@ -1,7 +1,7 @@
 //! The generic driver on the heap: any [`Rig`], any [`ContactModel`].
 
 use crate::storage::{Capacity, HeapStorage};
-use chufa_core::{ContactModel, Rig, StepError, World, run_rig};
+use chufa_core::{ContactModel, Hooks, Rig, StepError, World, run_rig};
 use std::time::Instant;
 
 /// What a finished run reports.
@@ -86,6 +86,19 @@ pub fn execute_from<R: Rig + Send, M: ContactModel>(
     model: &M,
     threads: &crate::parallel::Threads,
     start: Option<&crate::checkpoint::WorldState>,
+    on_step: impl FnMut(&World<'_>, &R) -> bool + Send,
+) -> Result<Outcome, RunError> {
+    execute_hooked(rig, model, &mut (), threads, start, on_step)
+}
+
+/// As [`execute_from`], with `hooks` called after the forces of every step (body forces such
+/// as a seed meter's suction).
+pub fn execute_hooked<R: Rig + Send, M: ContactModel, H: Hooks + Send>(
+    rig: &mut R,
+    model: &M,
+    hooks: &mut H,
+    threads: &crate::parallel::Threads,
+    start: Option<&crate::checkpoint::WorldState>,
     mut on_step: impl FnMut(&World<'_>, &R) -> bool + Send,
 ) -> Result<Outcome, RunError> {
     let mut storage;
@@ -112,7 +125,7 @@ pub fn execute_from<R: Rig + Send, M: ContactModel>(
         return Ok(outcome(rig, &world, 0.0));
     }
     let result =
-        threads.install(|| run_rig(rig, &mut world, model, &mut (), threads, max, &mut on_step));
+        threads.install(|| run_rig(rig, &mut world, model, hooks, threads, max, &mut on_step));
     result.map_err(|error| RunError::Step {
         error,
         time_s: world.time(),

@@ -40,6 +40,6 @@ pub mod seeds_cli;
 pub mod storage;
 pub mod validate;
 
-pub use execute::{Outcome, RunError, execute, execute_from};
+pub use execute::{Outcome, RunError, execute, execute_from, execute_hooked};
 pub use plugin::{App, UserEffect};
 pub use storage::{Capacity, HeapStorage};
