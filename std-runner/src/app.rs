@@ -614,6 +614,13 @@ const BULK_MATERIALS: &[Spec] = &[
         kind: Kind::Choice(&["pmma", "steel", "copper"]),
         doc: "material of the box and plates",
     },
+    Spec {
+        key: "size_spread",
+        unit: "1",
+        default: "1",
+        kind: number(0.0, false, 1.5, false),
+        doc: "seed volume spread as a multiple of the variety's measured one (Table 2; 0: monodisperse seeds)",
+    },
 ];
 
 /// The direct-shear rig's own parameters (materials: [`BULK_MATERIALS`]).
@@ -1289,6 +1296,19 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     let n = |k: &str| params::number(&req.params, k);
     let plate = || plate_from(params::word(&req.params, "plate").unwrap_or("steel"));
     let bad = |e: chufa_core::ParamError| BadInput(e.to_string());
+    // The volume spread a pour draws from: the measured one (Table 2) times `size_spread`.
+    let spread = || {
+        let cv = chufa_seeds::population::volume_cv(&variety.dimensions());
+        let k = n("size_spread").unwrap_or(1.0);
+        if k * cv > 0.35 {
+            return Err(BadInput(format!(
+                "size_spread = {k}: {} has a measured volume spread of {cv:.3}, and pours take at most 0.35 (size_spread up to {:.2})",
+                variety.key(),
+                0.35 / cv
+            )));
+        }
+        Ok(k * cv)
+    };
     // Fast profiles, by the measured accuracy of what each rig recovers (docs/validation.md,
     // section 1): free fall and pendulum 0.05 of the Rayleigh step (at 0.1 Jinong 1 on PMMA,
     // e = 0.41, measured 0.3984, -2.8 %, against 0.4090 with the paper's 5e-7 s; the seed-seed
@@ -1358,12 +1378,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         // agreement with the paper's 5e-7 s is measured in tests/tests/bulk.rs.
         "direct-shear" => {
             let (mats, box_mat) = bulk_materials(variety, &req.params)?;
-            let pour = chufa_rigs::Pour::new(
-                seed,
-                chufa_seeds::population::volume_cv(&variety.dimensions()),
-                req.seed,
-            )
-            .map_err(bad)?;
+            let pour = chufa_rigs::Pour::new(seed, spread()?, req.seed).map_err(bad)?;
             let paper = req.profile == ProfileArg::Paper;
             let disp_mm = n("shear_displacement_mm").unwrap_or(19.0);
             let mass_kg = n("sample_mass_g").map_or_else(
@@ -1401,12 +1416,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         }
         "pile" | "bulk-density" => {
             let (mats, box_mat) = bulk_materials(variety, &req.params)?;
-            let pour = chufa_rigs::Pour::new(
-                seed,
-                chufa_seeds::population::volume_cv(&variety.dimensions()),
-                req.seed,
-            )
-            .map_err(bad)?;
+            let pour = chufa_rigs::Pour::new(seed, spread()?, req.seed).map_err(bad)?;
             smallest = pour.smallest_radius();
             let pile = req.rig == "pile";
             let size = if pile {

@@ -53,6 +53,22 @@ pub struct EffectDef {
     pub hi: f64,
     /// The probe value from an absent effect.
     pub probe: f64,
+    /// How the model's value decides whether it is a candidate.
+    pub presence: Presence,
+}
+
+/// When an effect is a candidate, and whether re-tuning moves it when it is present.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Presence {
+    /// Absent at 0 (offered), present otherwise (re-tuned): cohesion, adhesion, rolling
+    /// resistance.
+    ZeroIsAbsent,
+    /// Absent at 0 (offered, e.g. monodisperse seeds), present otherwise but a measured
+    /// property, so never re-tuned: the size spread.
+    Measured,
+    /// Always offered, from the model's value, never re-tuned: the seed–wall friction fitted
+    /// apart from the seed–seed friction.
+    Separate,
 }
 
 /// The continuous effects `diagnose` offers. An effect is absent from a model when all its
@@ -65,6 +81,7 @@ pub const EFFECTS: &[EffectDef] = &[
         lo: 0.0,
         hi: 5000.0,
         probe: 300.0,
+        presence: Presence::ZeroIsAbsent,
     },
     EffectDef {
         name: "cohesion",
@@ -73,6 +90,7 @@ pub const EFFECTS: &[EffectDef] = &[
         lo: 0.0,
         hi: 1e8,
         probe: 1e6,
+        presence: Presence::ZeroIsAbsent,
     },
     EffectDef {
         name: "rolling_resistance",
@@ -81,6 +99,25 @@ pub const EFFECTS: &[EffectDef] = &[
         lo: 0.0,
         hi: 0.5,
         probe: 0.05,
+        presence: Presence::ZeroIsAbsent,
+    },
+    EffectDef {
+        name: "size_spread",
+        doc: "seed volume spread as a multiple of the measured one (Table 2), offered for monodisperse models",
+        keys: &["size_spread"],
+        lo: 0.0,
+        hi: 1.5,
+        probe: 1.0,
+        presence: Presence::Measured,
+    },
+    EffectDef {
+        name: "wall_friction",
+        doc: "seed-wall static friction fitted apart from the seed-seed friction",
+        keys: &["seed_box.static_friction"],
+        lo: 0.0,
+        hi: 1.5,
+        probe: 0.1,
+        presence: Presence::Separate,
     },
 ];
 
@@ -99,6 +136,7 @@ pub fn all_effects() -> Vec<EffectDef> {
                     lo: 0.0,
                     hi: p.max,
                     probe: p.probe,
+                    presence: Presence::ZeroIsAbsent,
                 }
             })
             .collect()
@@ -708,6 +746,15 @@ fn varieties(meas: &[Measurement]) -> Vec<String> {
     v
 }
 
+/// Whether every rig of the rows takes `key` (as `chufa rigs RIG --json` lists it).
+fn rigs_take(meas: &[Measurement], key: &str) -> bool {
+    let mut rigs: Vec<&str> = meas.iter().map(|m| m.rig.as_str()).collect();
+    rigs.sort_unstable();
+    rigs.dedup();
+    rigs.iter()
+        .all(|r| crate::doe_cli::rig_info(r).is_ok_and(|i| i.keys().iter().any(|k| k == key)))
+}
+
 /// The value `key` has for `variety` in `model` (the file's, else the rig's resolved default).
 fn base_value(
     meas: &[Measurement],
@@ -852,17 +899,25 @@ pub fn diagnose(
     let vs = varieties(meas);
     // Which effects does the model have already?
     let mut absent = Vec::new();
+    let mut retuned_effects = Vec::new();
     for e in &effects {
+        // Effects the rows' rigs do not have (the key is not a parameter) are not candidates.
+        if !rigs_take(meas, e.keys[0]) {
+            continue;
+        }
         let mut on = false;
         for v in &vs {
             for k in e.keys {
                 on |= base_value(meas, model, &a.store, v, k)? != 0.0;
             }
         }
-        if on {
-            d.present.push(e.name.to_string());
-        } else {
-            absent.push(e);
+        match (e.presence, on) {
+            (Presence::Separate, _) | (_, false) => absent.push(e),
+            (Presence::ZeroIsAbsent, true) => {
+                d.present.push(e.name.to_string());
+                retuned_effects.push(e);
+            }
+            (Presence::Measured, true) => d.present.push(e.name.to_string()),
         }
     }
     // Re-tuning.
@@ -874,10 +929,7 @@ pub fn diagnose(
             rt_probes.extend(ps.iter().map(|_| 0.1));
             rt_params.extend(ps);
         }
-        for e in effects
-            .iter()
-            .filter(|e| d.present.iter().any(|p| p == e.name))
-        {
+        for e in &retuned_effects {
             let keys: Vec<String> = e.keys.iter().map(|k| k.to_string()).collect();
             let ps = params_for(meas, model, &a.store, &keys, e.lo, e.hi)?;
             rt_probes.extend(ps.iter().map(|_| e.probe));

@@ -299,4 +299,11 @@ fn bad_diagnose_input_is_refused_with_the_valid_names() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--replicates 1"));
+    // The size-spread candidate's parameter is checked like any other.
+    let out = chufa()
+        .args(["run", "pile", "--set", "size_spread=1.6"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("size_spread"));
 }
