@@ -33,6 +33,8 @@ pub use free_fall::{FreeFall, Overrides};
 pub use incline::Incline;
 pub use pendulum::Pendulum;
 pub use pour::{Pour, Region};
-pub use seed_meter::{IsoIndices, Landing, SeedMeter, SeedMeterParams, Suction, iso_indices};
+pub use seed_meter::{
+    IsoIndices, Landing, Release, SeedMeter, SeedMeterParams, Suction, iso_indices,
+};
 pub use settled_box::{Particle, SettledBox};
 pub use splitmix::SplitMix64;

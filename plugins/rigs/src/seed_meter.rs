@@ -8,8 +8,10 @@
 //!   contact with it sees the surface velocity ω × r.
 //! - `holes` suction holes sit on the pitch circle of radius R = `pitch_radius_mm`. Hole k's
 //!   angular position, measured **from the top (+z) in the direction of rotation**, is
-//!   θₖ(t) = ω t + 2π k / holes (mod 2π); its centre is (R sin θ, 0, R cos θ). Holes go down
-//!   on the +x side, pass the bottom and rise on the −x side.
+//!   θₖ(t) = φ(t) + 2π k / holes (mod 2π), where the disc's phase φ(t) = ∫ ω dt is integrated
+//!   step by step (so the speed may change during a run, [`SeedMeter::set_disc_rpm`]); its
+//!   centre is (R sin θ, 0, R cos θ). Holes go down on the +x side, pass the bottom and rise on
+//!   the −x side.
 //! - The **hopper** is the lower part of a drum concentric with the disc: a bowl of
 //!   [`BOWL_SEGMENTS`] flat rectangles tangent to a circle of radius R + reach + 2 mm (reach:
 //!   the radius about its centre that holds the largest seed), so the seed bed follows the
@@ -20,8 +22,28 @@
 //!   wall), to the **ground**: the plane `drop_height_mm` below the hole centre at the cut-off.
 //!   A seed lands when its lowest point reaches that plane (an ideal sticky belt, which the
 //!   ISO 7256-1 grease belt approximates: no bounce or roll enters the spacing); its landing
-//!   point along the row, in the ground's frame, is x + v t with v = `travel_speed_kmh` (the
-//!   meter travels towards +x). Below, a catch floor holds the sown seeds out of the way.
+//!   point along the row, in the ground's frame, is x + D(t) with D(t) = ∫ v dt the distance
+//!   travelled at v = `travel_speed_kmh` (the meter travels towards +x; the speed may change
+//!   during a run, [`SeedMeter::set_travel_speed_kmh`]). Below, a catch floor holds the sown
+//!   seeds out of the way.
+//! - **Recycling** (`recycle_seeds`, off by default): a seed that has landed is put back at once,
+//!   at rest, at the top of the hopper (the first of [`RECYCLE_SLOTS`] drop points near the
+//!   front wall, left of the disc centre, that no other seed is within two seed reaches of; if
+//!   none is free it waits in the chute and is tried again after the next step). The hopper then
+//!   never empties, so a controller can run for as long as it likes with a fixed seed count. It
+//!   is a pure function of the state, so runs stay deterministic.
+//!
+//! # Changing speeds during a run
+//! The disc wall's angular velocity (wall 0, [`DISC_WALL`]) is the one source of truth for ω:
+//! [`SeedMeter::set_disc_rpm`] sets it with [`World::set_wall_motion`] (which keeps the pair
+//! list). The rig and the [`Suction`] hook each integrate the phase φ += ω (t − t_prev) from the
+//! disc wall's ω at every step (the hook in [`Hooks::after_forces`] with the step's time, the rig
+//! in [`Rig::control`] with the world's time, which is the same value), so both see the same
+//! holes bit for bit without sharing state, and the caller's copy of the hook needs no update
+//! when the speed changes. [`SeedMeter::set_travel_speed_kmh`] changes v; the ground distance
+//! D = ∫ v dt is integrated in [`Rig::control`]. The measured window ([`SeedMeter::window`]) and
+//! the ISO summary assume the speeds set at the start; a run that changes them reads the events
+//! ([`SeedMeter::releases_since`], [`SeedMeter::landings`]) instead.
 //!
 //! # Suction ([`Suction`], a [`Hooks`] implementation)
 //! A hole whose angle lies outside the cut-off arc [θc, θc + [`SUCTION_OFF_DEG`]) holds the
@@ -56,9 +78,9 @@
 //! run_rig(&mut rig, &mut world, &model, &mut hooks, &exec, max, on_step)` (a driver that steps
 //! with `()` as hooks runs the meter without vacuum).
 //!
-//! Capacity: at most [`MAX_SEEDS`] seeds (so landings never overflow: a seed lands once),
-//! [`MAX_HOLES`] holes and [`MAX_RELEASES`] release events; releases beyond that are counted in
-//! `releases_lost`, not silently dropped. The rig does not write its (large) event state into
+//! Capacity: at most [`MAX_SEEDS`] seeds, [`MAX_HOLES`] holes, [`MAX_RELEASES`] release events
+//! and [`MAX_LANDINGS`] landings; events beyond that are counted
+//! ([`SeedMeter::releases_lost`], [`SeedMeter::landings_lost`]), not silently dropped. The rig does not write its (large) event state into
 //! checkpoints.
 
 use crate::pour::{Pour, Region, seed_density};
@@ -75,6 +97,12 @@ pub const MAX_HOLES: usize = 64;
 pub const MAX_SEEDS: usize = 200;
 /// Most release events recorded (a seed may be caught again after a release).
 pub const MAX_RELEASES: usize = 512;
+/// Most landings recorded (with recycling a seed lands many times).
+pub const MAX_LANDINGS: usize = 512;
+/// Drop points tried, in order, for a recycled seed.
+pub const RECYCLE_SLOTS: usize = 4;
+/// Index of the disc among the rig's walls (it is added first).
+pub const DISC_WALL: usize = 0;
 /// Arc after the cut-off over which a hole has no suction, deg.
 pub const SUCTION_OFF_DEG: f64 = 45.0;
 /// A seed sphere whose surface is within this of the disc touches it (for suction), m.
@@ -116,11 +144,13 @@ pub struct SeedMeterParams {
     pub revolutions: f64,
     /// How far beyond the hole's rim a seed centre may lie and still be drawn in, mm.
     pub capture_margin_mm: f64,
+    /// Put landed seeds back into the hopper (see the [module](self) documentation).
+    pub recycle_seeds: bool,
 }
 
 impl Default for SeedMeterParams {
     /// 30 rpm, 12 holes of 5 mm on a 60 mm pitch radius, 4 kPa, cut-off at 90°, 6 km/h, a
-    /// 150 mm drop, 60 seeds, 2 revolutions, 2 mm capture margin.
+    /// 150 mm drop, 60 seeds, 2 revolutions, 2 mm capture margin, no recycling.
     fn default() -> Self {
         SeedMeterParams {
             disc_rpm: 30.0,
@@ -134,13 +164,16 @@ impl Default for SeedMeterParams {
             seeds: 60,
             revolutions: 2.0,
             capture_margin_mm: 2.0,
+            recycle_seeds: false,
         }
     }
 }
 
 /// The suction of the disc's holes, a [`Hooks`] implementation. It holds a copy of the geometry
-/// and computes hole angles from the step's time (θₖ = ω t + 2π k / holes from the top), so the
-/// rig and the hook agree on every hole without sharing state.
+/// and the disc's phase φ, which it advances at every step by ω (t − t_prev) with ω read from the
+/// disc wall ([`DISC_WALL`]) of the world it is called in (θₖ = φ + 2π k / holes from the top),
+/// so the rig and the hook agree on every hole without sharing state, also when the disc speed
+/// changes during a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Suction {
     /// Number of holes.
@@ -151,8 +184,12 @@ pub struct Suction {
     pub hole_radius: f64,
     /// Suction force on a held seed, N.
     pub force: f64,
-    /// Disc angular speed, rad/s (about +y).
+    /// Disc angular speed, rad/s (about +y): the last one read from the disc wall.
     pub omega: f64,
+    /// Disc phase φ at [`Suction::time`], rad in [0, 2π).
+    pub phase: f64,
+    /// Time the phase belongs to, s.
+    pub time: f64,
     /// Cut-off angle from the top in the direction of rotation, rad.
     pub cutoff: f64,
     /// Arc after the cut-off without suction, rad.
@@ -172,14 +209,32 @@ fn wrap(a: f64) -> f64 {
 }
 
 impl Suction {
-    /// Angle of hole `k` at time `t` from the top in the direction of rotation, in [0, 2π).
-    pub fn hole_angle(&self, k: usize, t: f64) -> f64 {
-        wrap(self.omega * t + TAU * k as f64 / self.holes as f64)
+    /// Advance the phase to time `t` at angular speed `omega` (rad/s, about +y):
+    /// φ ← wrap(φ + ω (t − [`Suction::time`])).
+    pub fn advance(&mut self, t: f64, omega: f64) {
+        self.omega = omega;
+        self.phase = wrap(self.phase + omega * (t - self.time));
+        self.time = t;
     }
 
-    /// Centre of hole `k` at time `t` (on the disc surface), m.
-    pub fn hole_position(&self, k: usize, t: f64) -> DVec3 {
-        let a = self.hole_angle(k, t);
+    /// Advance the phase to time `t` with the angular speed of the disc wall in `walls` (the
+    /// last known speed if there is no such wall).
+    pub fn advance_with(&mut self, t: f64, walls: &[Wall]) {
+        let omega = walls
+            .get(DISC_WALL)
+            .map_or(self.omega, |w| w.angular_velocity.y);
+        self.advance(t, omega);
+    }
+
+    /// Angle of hole `k` at the current phase from the top in the direction of rotation, in
+    /// [0, 2π).
+    pub fn hole_angle(&self, k: usize) -> f64 {
+        wrap(self.phase + TAU * k as f64 / self.holes as f64)
+    }
+
+    /// Centre of hole `k` at the current phase (on the disc surface), m.
+    pub fn hole_position(&self, k: usize) -> DVec3 {
+        let a = self.hole_angle(k);
         DVec3::new(
             self.pitch_radius * libm::sin(a),
             0.0,
@@ -187,15 +242,15 @@ impl Suction {
         )
     }
 
-    /// Whether hole `k` has suction at time `t` (it is outside the cut-off arc).
-    pub fn active(&self, k: usize, t: f64) -> bool {
-        wrap(self.hole_angle(k, t) - self.cutoff) >= self.off_arc
+    /// Whether hole `k` has suction at the current phase (it is outside the cut-off arc).
+    pub fn active(&self, k: usize) -> bool {
+        wrap(self.hole_angle(k) - self.cutoff) >= self.off_arc
     }
 
-    /// Which sphere each hole holds at time `t`: for each active hole the nearest touching
-    /// sphere within the capture distance (ties: the lower index), then a body already held by
-    /// an earlier hole is not held by a later one.
-    pub fn assign(&self, t: f64, spheres: &[Sphere]) -> Holds {
+    /// Which sphere each hole holds at the current phase: for each active hole the nearest
+    /// touching sphere within the capture distance (ties: the lower index), then a body already
+    /// held by an earlier hole is not held by a later one.
+    pub fn assign(&self, spheres: &[Sphere]) -> Holds {
         let mut out: Holds = [None; MAX_HOLES];
         let mut best = [f64::INFINITY; MAX_HOLES];
         let n = self.holes.min(MAX_HOLES);
@@ -211,12 +266,12 @@ impl Suction {
             }
             // The hole nearest in angle is the only candidate: holes are validated to lie more
             // than two seed reaches apart, far beyond the capture distance.
-            let rel = (libm::atan2(p.x, p.z) - self.omega * t) / pitch;
+            let rel = (libm::atan2(p.x, p.z) - self.phase) / pitch;
             let k = (libm::round(rel) as i64).rem_euclid(n as i64) as usize;
-            if !self.active(k, t) {
+            if !self.active(k) {
                 continue;
             }
-            let h = self.hole_position(k, t);
+            let h = self.hole_position(k);
             let d = libm::hypot(p.x - h.x, p.z - h.z);
             if d <= reach && d < best[k] {
                 best[k] = d;
@@ -238,10 +293,10 @@ impl Suction {
         out
     }
 
-    /// The suction force of hole `k` at time `t` on a sphere centred at `p`: [`Suction::force`]
-    /// along the line from `p` to the hole centre, N.
-    pub fn force_on(&self, k: usize, t: f64, p: DVec3) -> DVec3 {
-        let d = self.hole_position(k, t) - p;
+    /// The suction force of hole `k` at the current phase on a sphere centred at `p`:
+    /// [`Suction::force`] along the line from `p` to the hole centre, N.
+    pub fn force_on(&self, k: usize, p: DVec3) -> DVec3 {
+        let d = self.hole_position(k) - p;
         let l = d.length();
         if l > 0.0 {
             d * (self.force / l)
@@ -253,11 +308,12 @@ impl Suction {
 
 impl Hooks for Suction {
     fn after_forces(&mut self, ctx: &mut HookContext<'_>) {
-        let holds = self.assign(ctx.time, ctx.spheres);
+        self.advance_with(ctx.time, ctx.walls);
+        let holds = self.assign(ctx.spheres);
         for (k, h) in holds.iter().enumerate().take(self.holes) {
             if let Some(i) = *h {
                 let s = ctx.spheres[i as usize];
-                let f = self.force_on(k, ctx.time, s.position);
+                let f = self.force_on(k, s.position);
                 let b = &mut ctx.bodies[s.body as usize];
                 b.force += f;
                 b.torque += (s.position - b.position).cross(f);
@@ -346,6 +402,20 @@ pub fn iso_indices(spacings: &[f64], nominal: f64) -> IsoIndices {
     }
 }
 
+/// One release: a hole let go of its seed at the cut-off.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Release {
+    /// Time of the release (the step the hole passed the cut-off), s.
+    pub time_s: f64,
+    /// Body index of the seed.
+    pub seed: u32,
+    /// The hole that held it.
+    pub hole: u32,
+    /// Distance the meter had travelled over the ground at the release, D = ∫ v dt, m. The
+    /// difference between two releases is the spacing their seeds would have with equal falls.
+    pub travel_m: f64,
+}
+
 /// One seed on the ground.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Landing {
@@ -357,7 +427,7 @@ pub struct Landing {
     pub landing_time_s: f64,
     /// Its x in the meter's frame at landing, m.
     pub x_m: f64,
-    /// Its position along the row in the ground's frame, x + v t, m.
+    /// Its position along the row in the ground's frame, x + ∫ v dt, m.
     pub ground_position_m: f64,
 }
 
@@ -390,11 +460,14 @@ pub struct SeedMeter {
     held: [u8; MAX_SEEDS],
     last_release: [f64; MAX_SEEDS],
     landed: [bool; MAX_SEEDS],
-    releases: [f64; MAX_RELEASES],
+    releases: [Release; MAX_RELEASES],
     n_releases: usize,
     releases_lost: usize,
-    landings: [Landing; MAX_SEEDS],
+    landings: [Landing; MAX_LANDINGS],
     n_landings: usize,
+    landings_lost: usize,
+    recycled: usize,
+    travel: f64,
     dropped: usize,
     summary: Option<Summary>,
 }
@@ -581,6 +654,8 @@ impl SeedMeter {
             hole_radius,
             force: p.vacuum_kpa * 1e3 * PI * hole_radius * hole_radius,
             omega: p.disc_rpm * TAU / 60.0,
+            phase: 0.0,
+            time: 0.0,
             cutoff: p.cutoff_angle_deg.to_radians(),
             off_arc: SUCTION_OFF_DEG.to_radians(),
             capture_margin: p.capture_margin_mm * 1e-3,
@@ -598,11 +673,14 @@ impl SeedMeter {
             held: [0; MAX_SEEDS],
             last_release: [f64::NAN; MAX_SEEDS],
             landed: [false; MAX_SEEDS],
-            releases: [0.0; MAX_RELEASES],
+            releases: [Release::default(); MAX_RELEASES],
             n_releases: 0,
             releases_lost: 0,
-            landings: [Landing::default(); MAX_SEEDS],
+            landings: [Landing::default(); MAX_LANDINGS],
             n_landings: 0,
+            landings_lost: 0,
+            recycled: 0,
+            travel: 0.0,
             dropped: 0,
             summary: None,
         })
@@ -640,9 +718,77 @@ impl SeedMeter {
         )
     }
 
-    /// The suction hook of this meter (pass it to [`chufa_core::run_rig`]).
+    /// The suction hook of this meter (pass it to [`chufa_core::run_rig`]). Take it after
+    /// [`Rig::setup`]; it follows later speed changes by itself (it reads the disc wall).
     pub fn suction(&self) -> Suction {
         self.suction
+    }
+
+    /// Change the disc speed to `rpm` from the next step on: the disc wall's angular velocity
+    /// ([`World::set_wall_motion`], the pair list is kept) and the rig's settings. The hole
+    /// phase stays continuous (it is ∫ ω dt). The range is that of `disc_rpm`, (0, 120].
+    pub fn set_disc_rpm(&mut self, world: &mut World<'_>, rpm: f64) -> Result<(), ParamError> {
+        if !(rpm > 0.0 && rpm <= 120.0) {
+            return bad("disc_rpm", rpm, "(0, 120] rpm");
+        }
+        self.params.disc_rpm = rpm;
+        let omega = rpm * TAU / 60.0;
+        world.set_wall_motion(DISC_WALL, DVec3::ZERO, DVec3::new(0.0, omega, 0.0));
+        self.suction.omega = omega;
+        Ok(())
+    }
+
+    /// Change the travel speed to `kmh` from the next step on (the ground distance is
+    /// ∫ v dt, so landing positions stay continuous). The range is that of
+    /// `travel_speed_kmh`, (0, 30].
+    pub fn set_travel_speed_kmh(&mut self, kmh: f64) -> Result<(), ParamError> {
+        if !(kmh > 0.0 && kmh <= 30.0) {
+            return bad("travel_speed_kmh", kmh, "(0, 30] km/h");
+        }
+        self.params.travel_speed_kmh = kmh;
+        Ok(())
+    }
+
+    /// Current disc speed, rpm.
+    pub fn disc_rpm(&self) -> f64 {
+        self.params.disc_rpm
+    }
+
+    /// Current disc phase φ = ∫ ω dt (wrapped to [0, 2π)), rad.
+    pub fn disc_phase(&self) -> f64 {
+        self.suction.phase
+    }
+
+    /// Distance travelled over the ground since the start, ∫ v dt, m.
+    pub fn travel_m(&self) -> f64 {
+        self.travel
+    }
+
+    /// Release events recorded from index `from` on (a controller remembers how many it has
+    /// read: `let new = rig.releases_since(seen); seen += new.len();`). Empty if `from` is past
+    /// the end.
+    pub fn releases_since(&self, from: usize) -> &[Release] {
+        &self.releases()[from.min(self.n_releases)..]
+    }
+
+    /// Release events beyond [`MAX_RELEASES`] (not recorded).
+    pub fn releases_lost(&self) -> usize {
+        self.releases_lost
+    }
+
+    /// Landings beyond [`MAX_LANDINGS`] (not recorded).
+    pub fn landings_lost(&self) -> usize {
+        self.landings_lost
+    }
+
+    /// Times a held seed lost its hole before the cut-off, so far.
+    pub fn dropped(&self) -> usize {
+        self.dropped
+    }
+
+    /// Seeds put back into the hopper so far (with `recycle_seeds`).
+    pub fn recycled(&self) -> usize {
+        self.recycled
     }
 
     /// Nominal spacing X_ref = v / (holes × rev/s), m.
@@ -684,8 +830,8 @@ impl SeedMeter {
         (start, start + self.params.revolutions * TAU / s.omega)
     }
 
-    /// Every release time recorded, s (in order).
-    pub fn releases(&self) -> &[f64] {
+    /// Every release recorded, in order.
+    pub fn releases(&self) -> &[Release] {
         &self.releases[..self.n_releases]
     }
 
@@ -700,7 +846,12 @@ impl SeedMeter {
         let (a, b) = self.window();
         let mut n = 0;
         let mut prev = f64::NAN;
-        for &t in self.releases().iter().filter(|&&t| t >= a && t < b) {
+        for t in self
+            .releases()
+            .iter()
+            .map(|r| r.time_s)
+            .filter(|&t| t >= a && t < b)
+        {
             if !prev.is_nan() && n < out.len() {
                 out[n] = t - prev;
                 n += 1;
@@ -715,7 +866,7 @@ impl SeedMeter {
     pub fn spacings_m(&self, out: &mut [f64]) -> usize {
         let (a, b) = self.window();
         let tf = self.nominal_fall_time_s();
-        let mut xs = [0.0; MAX_SEEDS];
+        let mut xs = [0.0; MAX_LANDINGS];
         let mut n = 0;
         for l in self.landings() {
             if l.landing_time_s >= a + tf && l.landing_time_s < b + tf {
@@ -736,7 +887,7 @@ impl SeedMeter {
     }
 
     fn summarize(&self) -> Summary {
-        let mut sp = [0.0; MAX_SEEDS];
+        let mut sp = [0.0; MAX_LANDINGS];
         let n = self.spacings_m(&mut sp);
         for x in &mut sp[..n] {
             *x *= 1e3;
@@ -746,7 +897,11 @@ impl SeedMeter {
         let m = self.release_intervals_s(&mut iv);
         let release_iso = iso_indices(&iv[..m], self.nominal_interval_s());
         let (a, b) = self.window();
-        let released = self.releases().iter().filter(|&&t| t >= a && t < b).count();
+        let released = self
+            .releases()
+            .iter()
+            .filter(|r| r.time_s >= a && r.time_s < b)
+            .count();
         Summary {
             iso,
             release_iso,
@@ -813,6 +968,46 @@ impl SeedMeter {
         self.ground_z() - 0.1
     }
 
+    /// Drop point `k` of a recycled seed: near the front wall, left of the disc centre, a seed
+    /// reach below the top of the poured column, m.
+    fn recycle_slot(&self, k: usize) -> DVec3 {
+        let pitch = 2.0 * self.reach + 1e-3;
+        DVec3::new(
+            -(k as f64) * pitch - 0.1 * self.suction.pitch_radius,
+            self.depth() - self.reach - 5e-4,
+            self.column_top() - self.reach,
+        )
+    }
+
+    /// Put landed seed `b` back into the hopper at the first free drop point (none free: it
+    /// stays where it is and is tried again after the next step).
+    fn recycle(&mut self, world: &mut World<'_>, b: usize, used: &mut [bool; RECYCLE_SLOTS]) {
+        let clear = 2.0 * self.reach + 1e-3;
+        let free = |k: usize, world: &World<'_>| {
+            let p = self.recycle_slot(k);
+            world
+                .spheres()
+                .iter()
+                .all(|s| s.body as usize == b || (s.position - p).length() > clear)
+        };
+        let Some(k) = (0..RECYCLE_SLOTS).find(|&k| !used[k] && free(k, world)) else {
+            return;
+        };
+        used[k] = true;
+        let p = self.recycle_slot(k);
+        let body = &mut world.bodies_mut()[b];
+        body.position = p;
+        body.velocity = DVec3::ZERO;
+        body.angular_momentum = DVec3::ZERO;
+        body.angular_velocity = DVec3::ZERO;
+        body.angular_speed = 0.0;
+        world.set_body_forces(b, DVec3::ZERO, DVec3::ZERO);
+        self.landed[b] = false;
+        self.held[b] = 0;
+        self.last_release[b] = f64::NAN;
+        self.recycled += 1;
+    }
+
     fn lowest_point(world: &World<'_>, b: usize) -> f64 {
         world
             .body_spheres(b)
@@ -849,7 +1044,10 @@ impl Rig for SeedMeter {
         self.last_release = [f64::NAN; MAX_SEEDS];
         self.landed = [false; MAX_SEEDS];
         (self.n_releases, self.releases_lost, self.n_landings) = (0, 0, 0);
+        (self.landings_lost, self.recycled, self.travel) = (0, 0, 0.0);
         self.dropped = 0;
+        self.suction.omega = self.params.disc_rpm * TAU / 60.0;
+        (self.suction.phase, self.suction.time) = (0.0, world.time());
         self.summary = None;
         let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
         let (hm, depth) = (self.housing_material, self.depth());
@@ -922,7 +1120,9 @@ impl Rig for SeedMeter {
     }
     fn control(&mut self, world: &mut World<'_>) -> Control {
         let t = world.time();
-        let holds = self.suction.assign(t, world.spheres());
+        self.travel += self.travel_speed() * (t - self.suction.time);
+        self.suction.advance_with(t, world.walls());
+        let holds = self.suction.assign(world.spheres());
         let mut now = [0u8; MAX_SEEDS];
         for (k, h) in holds.iter().enumerate().take(self.suction.holes) {
             if let Some(i) = *h {
@@ -934,15 +1134,21 @@ impl Rig for SeedMeter {
         }
         let n = world.bodies().len().min(MAX_SEEDS);
         let ground = self.ground_z();
+        let mut slots_used = [false; RECYCLE_SLOTS];
         for (b, &held) in now.iter().enumerate().take(n) {
             let was = self.held[b];
             if was != 0 && held == 0 {
-                if self.suction.active(was as usize - 1, t) {
+                if self.suction.active(was as usize - 1) {
                     self.dropped += 1;
                 } else {
                     self.last_release[b] = t;
                     if self.n_releases < MAX_RELEASES {
-                        self.releases[self.n_releases] = t;
+                        self.releases[self.n_releases] = Release {
+                            time_s: t,
+                            seed: b as u32,
+                            hole: was as u32 - 1,
+                            travel_m: self.travel,
+                        };
                         self.n_releases += 1;
                     } else {
                         self.releases_lost += 1;
@@ -953,14 +1159,21 @@ impl Rig for SeedMeter {
             if !self.landed[b] && Self::lowest_point(world, b) <= ground {
                 self.landed[b] = true;
                 let x = world.bodies()[b].position.x;
-                self.landings[self.n_landings] = Landing {
-                    seed: b as u32,
-                    release_time_s: self.last_release[b],
-                    landing_time_s: t,
-                    x_m: x,
-                    ground_position_m: x + self.travel_speed() * t,
-                };
-                self.n_landings += 1;
+                if self.n_landings < MAX_LANDINGS {
+                    self.landings[self.n_landings] = Landing {
+                        seed: b as u32,
+                        release_time_s: self.last_release[b],
+                        landing_time_s: t,
+                        x_m: x,
+                        ground_position_m: x + self.travel,
+                    };
+                    self.n_landings += 1;
+                } else {
+                    self.landings_lost += 1;
+                }
+            }
+            if self.landed[b] && self.params.recycle_seeds {
+                self.recycle(world, b, &mut slots_used);
             }
         }
         if t >= self.window().1 + self.nominal_fall_time_s() {

@@ -9,6 +9,7 @@ use chufa_contact as _;
 use chufa_core as _;
 use chufa_rigs as _;
 use chufa_seeds as _;
+use chufa_seed_meter_controller as _;
 
 use chufa_contact::PaperModel;
 use chufa_core::glam::DVec3;
@@ -49,4 +50,18 @@ pub extern "C" fn chufa_embedded_step() -> f64 {
     let Ok(shape) = chufa_seeds::SeedShape::new(&chufa_seeds::Jinong1, &size) else { return -1.0 };
     let Ok(spheres) = chufa_seeds::Filling::JINONG1.spheres(&shape, 9, 0) else { return -1.0 };
     world.bodies()[0].position.z + spheres.len() as f64
+}
+
+/// The seed-meter controller simulator (issue 8): the whole meter in fixed-size storage, one
+/// control period stepped, the commanded disc speed returned.
+#[unsafe(no_mangle)]
+pub extern "C" fn chufa_seed_meter_period() -> f64 {
+    use chufa_seed_meter_controller::{ControllerSim, MeterStorage};
+    let mut storage = MeterStorage::new();
+    let params = chufa_rigs::seed_meter::SeedMeterParams::default();
+    let Ok(mut sim) = ControllerSim::new(&mut storage, params, 1) else { return -1.0 };
+    match sim.step_period() {
+        Ok(r) => r.disc_rpm,
+        Err(_) => -1.0,
+    }
 }
