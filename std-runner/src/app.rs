@@ -1548,6 +1548,14 @@ fn drive(
         )));
     }
     let (mut ff, d_eq) = build_rig(req)?;
+    // The seed meter's release and landing records do not fit a checkpoint's rig state: refuse
+    // what would resume into a wrong run rather than write it.
+    let resumable = !matches!(ff, AnyRig::SeedMeter(_));
+    if !resumable && (req.checkpoint_every > 0 || stop_after.is_some() || resume.is_some()) {
+        return Err(BadInput(
+            "seed-meter: runs cannot be checkpointed or resumed yet (its event records do not fit a checkpoint); run it without --checkpoint-every and --stop-after".into(),
+        ));
+    }
     let variety = chufa_seeds::by_key(&req.variety).expect("checked by build_rig");
     let (input_key, input_value, input_source) = ff.input();
     let threads = Threads::new(n_threads).map_err(BadInput)?;
@@ -1608,7 +1616,10 @@ fn drive(
             }
             let step = w.step_count();
             let stop = interrupt.load(Ordering::Relaxed) || stop_after.is_some_and(|n| step >= n);
-            if stop || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0) {
+            if resumable
+                && (stop
+                    || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0))
+            {
                 let mut state = [0.0; chufa_core::MAX_RIG_STATE];
                 let n = rig.save_state(&mut state);
                 let ck = RunCheckpoint {
@@ -1655,6 +1666,9 @@ fn drive(
     };
     if let Some(step) = interrupted_at {
         match &req.out {
+            Some(_) if !resumable => eprintln!(
+                "interrupted at step {step} (seed-meter runs cannot be resumed, so no checkpoint)"
+            ),
             Some(dir) => eprintln!(
                 "interrupted at step {step}; resume with: chufa resume {}",
                 dir.join("checkpoint.bin").display()

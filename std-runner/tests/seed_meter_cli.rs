@@ -68,4 +68,12 @@ fn bad_meter_parameters_name_the_field() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("holes"));
+    // Its events do not fit a checkpoint: asking for one is refused, never a wrong resume.
+    let out = chufa()
+        .args(["run", "seed-meter", "--checkpoint-every", "1000", "--out"])
+        .arg(std::env::temp_dir().join(format!("chufa-meter-ck-{}", std::process::id())))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be checkpointed"));
 }
