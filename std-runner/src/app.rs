@@ -1132,6 +1132,24 @@ fn print_json(json_out: bool, j: Option<&Value>) {
     }
 }
 
+/// The seed meter's event lists for the run's JSON: every release (time, hole, seed), every
+/// landing (release and landing time, position along the row in the ground's frame) and the
+/// spacings of the measured window.
+fn meter_events(m: &chufa_rigs::SeedMeter) -> Value {
+    let mut sp = vec![0.0; chufa_rigs::seed_meter::MAX_LANDINGS];
+    let n = m.spacings_m(&mut sp);
+    json!({
+        "releases": m.releases().iter().map(|r| json!({
+            "time_s": r.time_s, "hole": r.hole, "seed": r.seed, "travel_mm": r.travel_m * 1e3,
+        })).collect::<Vec<_>>(),
+        "landings": m.landings().iter().map(|l| json!({
+            "seed": l.seed, "release_time_s": l.release_time_s, "landing_time_s": l.landing_time_s,
+            "position_mm": l.ground_position_m * 1e3,
+        })).collect::<Vec<_>>(),
+        "spacings_mm": sp[..n].iter().map(|x| x * 1e3).collect::<Vec<_>>(),
+    })
+}
+
 /// A sweep as a table (`sweep.csv`: the swept key, then every output of each case) and a plot
 /// (`sweep.svg`: the seed meter's ISO 7256-1 indices, or each rig's first output, against the
 /// swept key).
@@ -1735,7 +1753,10 @@ fn drive(
         "",
     ));
     resolved.push(("seed", json!(req.seed), ""));
-    let j = run_json(&out, &resolved);
+    let mut j = run_json(&out, &resolved);
+    if let AnyRig::SeedMeter(m) = &ff {
+        j["events"] = meter_events(m);
+    }
     if let (Some(f), Some(dir)) = (&files, &req.out) {
         if let Err(e) = f.finish(&j, ff.name()) {
             eprintln!("error: writing into --out {}: {e}", dir.display());

@@ -43,6 +43,18 @@ fn the_meter_sows_at_the_hole_period_and_a_sweep_writes_its_table() {
             o["nominal_release_interval_s"].as_f64().unwrap(),
         );
         assert!((m - n).abs() < 0.01 * n, "{m} vs {n}");
+        // The event lists: one spacing fewer than the landings in the window, and every
+        // landing after its release.
+        let ev = &c["events"];
+        let sp = ev["spacings_mm"].as_array().unwrap();
+        assert!(!sp.is_empty() && ev["releases"].as_array().unwrap().len() >= sp.len());
+        for l in ev["landings"].as_array().unwrap() {
+            let (r, t) = (
+                l["release_time_s"].as_f64().unwrap_or(f64::NAN),
+                l["landing_time_s"].as_f64().unwrap(),
+            );
+            assert!(r.is_nan() || t > r, "{l}");
+        }
         for k in ["quality_of_feed_index", "multiples_index", "miss_index"] {
             let v = o[k].as_f64().unwrap();
             assert!((0.0..=100.0).contains(&v), "{k} = {v}");
