@@ -193,19 +193,7 @@ pub fn predict(
     let mut specs = Vec::new();
     for m in meas {
         for &seed in &seeds {
-            let mut set = model.sets_for(&m.variety);
-            for (k, v) in &m.conditions {
-                set.retain(|s| !s.starts_with(&format!("{k}=")));
-                set.push(format!("{k}={v}"));
-            }
-            specs.push(CaseSpec {
-                rig: m.rig.clone(),
-                variety: m.variety.clone(),
-                spheres: model.spheres_for(m),
-                profile: profile.clone(),
-                seed,
-                set,
-            });
+            specs.push(case_spec(m, model, &profile, seed));
         }
     }
     let results = run_cases(store, &specs, jobs)?;
@@ -234,6 +222,24 @@ pub fn predict(
         .collect())
 }
 
+/// The case `model` runs for measurement `m` with run seed `seed`: the model's settings for the
+/// row's variety, the row's conditions winning.
+fn case_spec(m: &Measurement, model: &Model, profile: &str, seed: u64) -> CaseSpec {
+    let mut set = model.sets_for(&m.variety);
+    for (k, v) in &m.conditions {
+        set.retain(|s| !s.starts_with(&format!("{k}=")));
+        set.push(format!("{k}={v}"));
+    }
+    CaseSpec {
+        rig: m.rig.clone(),
+        variety: m.variety.clone(),
+        spheres: model.spheres_for(m),
+        profile: profile.to_string(),
+        seed,
+        set,
+    }
+}
+
 /// One resolved parameter of the model's first replicate at `m`'s condition (the value the
 /// rig ran with, its default filled in), from the store; `None` if that run failed.
 ///
@@ -246,22 +252,8 @@ pub fn resolved(
     store: &Path,
     key: &str,
 ) -> Result<Option<Value>, String> {
-    let mut one = model.clone();
-    one.replicates = Some(1);
     let profile = model.profile.clone().unwrap_or_else(|| "fast".into());
-    let mut set = model.sets_for(&m.variety);
-    for (k, v) in &m.conditions {
-        set.retain(|s| !s.starts_with(&format!("{k}=")));
-        set.push(format!("{k}={v}"));
-    }
-    let spec = CaseSpec {
-        rig: m.rig.clone(),
-        variety: m.variety.clone(),
-        spheres: model.spheres_for(m),
-        profile,
-        seed: *model.seeds().start(),
-        set,
-    };
+    let spec = case_spec(m, model, &profile, *model.seeds().start());
     let r = run_cases(store, &[spec], 1)?;
     Ok(r[0].as_ref().map(|v| v["parameters"][key]["value"].clone()))
 }

@@ -631,12 +631,9 @@ fn fit(
             next = next_t(&sims, &line, ctx, t_max);
         }
     }
-    let best_sim = |sims: &[Sim]| {
-        (0..sims.len())
-            .min_by(|&a, &b| sims[a].2.total_cmp(&sims[b].2))
-            .unwrap_or(0)
-    };
-    let mut bi = best_sim(&sims);
+    let mut bi = (0..sims.len())
+        .min_by(|&a, &b| sims[a].2.total_cmp(&sims[b].2))
+        .unwrap_or(0);
     // One parameter: the simulated rows scatter from point to point (the packings diverge
     // however common the seeds), so the fit is the minimum of a smooth surrogate — each row's
     // prediction a quadratic in x fitted through every simulated point — and the 95 % interval
@@ -707,7 +704,6 @@ fn fit(
                 a[x][y] = (0..n).map(|i| ctx.w[i] * jac[i][x] * jac[i][y]).sum();
             }
         }
-        let _ = best_sim;
         (0..p)
             .map(|k| {
                 let mut aug: Vec<Vec<f64>> = a.clone();
@@ -746,13 +742,20 @@ fn varieties(meas: &[Measurement]) -> Vec<String> {
     v
 }
 
-/// Whether every rig of the rows takes `key` (as `chufa rigs RIG --json` lists it).
-fn rigs_take(meas: &[Measurement], key: &str) -> bool {
+/// The parameter keys every rig of the rows takes (as `chufa rigs RIG --json` lists them).
+fn common_keys(meas: &[Measurement]) -> Result<Vec<String>, String> {
     let mut rigs: Vec<&str> = meas.iter().map(|m| m.rig.as_str()).collect();
     rigs.sort_unstable();
     rigs.dedup();
-    rigs.iter()
-        .all(|r| crate::doe_cli::rig_info(r).is_ok_and(|i| i.keys().iter().any(|k| k == key)))
+    let mut keys: Option<Vec<String>> = None;
+    for r in rigs {
+        let k = crate::doe_cli::rig_info(r)?.keys();
+        keys = Some(match keys {
+            None => k,
+            Some(prev) => prev.into_iter().filter(|x| k.contains(x)).collect(),
+        });
+    }
+    Ok(keys.unwrap_or_default())
 }
 
 /// The value `key` has for `variety` in `model` (the file's, else the rig's resolved default).
@@ -900,9 +903,10 @@ pub fn diagnose(
     // Which effects does the model have already?
     let mut absent = Vec::new();
     let mut retuned_effects = Vec::new();
+    let keys = common_keys(meas)?;
     for e in &effects {
         // Effects the rows' rigs do not have (the key is not a parameter) are not candidates.
-        if !rigs_take(meas, e.keys[0]) {
+        if !keys.iter().any(|k| k == e.keys[0]) {
             continue;
         }
         let mut on = false;

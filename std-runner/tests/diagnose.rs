@@ -243,32 +243,19 @@ fn a_decoy_made_by_the_base_model_gives_the_verdict_none() {
         ],
         &d,
     );
-    let g = json(
-        &[
-            "diagnose",
-            "decoy.csv",
-            "--model",
-            "plain.toml",
-            "--effects",
-            "adhesion,cohesion",
-            "--json",
-        ],
-        &d,
-    );
+    let diagnose = [
+        "diagnose",
+        "decoy.csv",
+        "--model",
+        "plain.toml",
+        "--effects",
+        "adhesion,cohesion",
+        "--json",
+    ];
+    let g = json(&diagnose, &d);
     assert_eq!(g["verdict"], "none", "{g:#}");
     // A second call reruns nothing (every case is in the store) and says the same.
-    let again = json(
-        &[
-            "diagnose",
-            "decoy.csv",
-            "--model",
-            "plain.toml",
-            "--effects",
-            "adhesion,cohesion",
-            "--json",
-        ],
-        &d,
-    );
+    let again = json(&diagnose, &d);
     assert_eq!(again["verdict"], "none");
     assert_eq!(again["chi2"], g["chi2"], "cached runs give the same χ²");
 }

@@ -65,7 +65,8 @@ pub struct OpenBox {
 const RIGHT: usize = 2;
 const SCRAPER: usize = 6;
 
-fn rect(center: DVec3, normal: DVec3, u: DVec3, half: [f64; 2], m: u8) -> Wall {
+/// A rectangular wall (shared by the open boxes and the seed meter).
+pub(crate) fn rect(center: DVec3, normal: DVec3, u: DVec3, half: [f64; 2], m: u8) -> Wall {
     Wall::new(
         WallShape::Rectangle {
             center,

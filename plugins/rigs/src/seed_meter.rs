@@ -83,6 +83,7 @@
 //! ([`SeedMeter::releases_lost`], [`SeedMeter::landings_lost`]), not silently dropped. The rig does not write its (large) event state into
 //! checkpoints.
 
+use crate::bulk::rect;
 use crate::pour::{Pour, Region, seed_density};
 use chufa_core::glam::{DVec2, DVec3};
 use chufa_core::{
@@ -549,18 +550,6 @@ const OUTPUTS: &[OutputSpec] = &[
         doc: "weight of the mean seed",
     },
 ];
-
-fn rect(center: DVec3, normal: DVec3, u: DVec3, half: [f64; 2], m: u8) -> Wall {
-    Wall::new(
-        WallShape::Rectangle {
-            center,
-            normal,
-            u,
-            half_extents: half,
-        },
-        m,
-    )
-}
 
 fn bad<T>(field: &'static str, value: f64, range: &'static str) -> Result<T, ParamError> {
     Err(ParamError {
