@@ -1,6 +1,6 @@
 //! Data-parallel execution without std: the core splits its buffers into disjoint tasks (safe
 //! `split_at_mut`, no `unsafe`) and an [`Executor`] runs a closure over them. `()` runs them in
-//! order on the calling thread; the std runner implements the trait with rayon. Results never
+//! order on the calling thread; the std runner implements it with a spinning thread pool. Results never
 //! depend on the executor or the number of tasks: every per-element computation is the same, and
 //! per-task statistics are reduced in task order with order-independent operations (max, integer
 //! sums, the first error by index).

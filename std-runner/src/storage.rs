@@ -53,6 +53,7 @@ pub struct HeapStorage {
     wall_pairs_back: Vec<WallPair>,
     cells: Vec<u32>,
     pair_results: Vec<PairResult>,
+    pair_active: Vec<bool>,
     reverse: Vec<u32>,
 }
 
@@ -69,6 +70,7 @@ impl HeapStorage {
             wall_pairs_back: vec![WallPair::ZERO; c.wall_pairs],
             cells: vec![0; c.cells + 1],
             pair_results: vec![PairResult::ZERO; c.pairs],
+            pair_active: vec![false; c.pairs],
             reverse: vec![0; c.pairs],
         }
     }
@@ -85,6 +87,7 @@ impl HeapStorage {
             wall_pairs_back: &mut self.wall_pairs_back,
             cells: &mut self.cells,
             pair_results: &mut self.pair_results,
+            pair_active: &mut self.pair_active,
             reverse: &mut self.reverse,
         }
     }
