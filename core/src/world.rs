@@ -176,6 +176,8 @@ pub struct PairResult {
     pub torque_i: DVec3,
     /// Torque on the body of `j`, N m.
     pub torque_j: DVec3,
+    /// The pair's `j`, so that the range owning `j` finds where the result goes.
+    pub j: u32,
 }
 
 impl PairResult {
@@ -184,6 +186,7 @@ impl PairResult {
         force: DVec3::ZERO,
         torque_i: DVec3::ZERO,
         torque_j: DVec3::ZERO,
+        j: 0,
     };
 }
 
@@ -195,8 +198,6 @@ pub struct SphereAux {
     torque: DVec3,
     pair_start: u32,
     pair_end: u32,
-    rev_start: u32,
-    rev_end: u32,
     wall_start: u32,
     wall_end: u32,
     cell: u32,
@@ -211,8 +212,6 @@ impl SphereAux {
         torque: DVec3::ZERO,
         pair_start: 0,
         pair_end: 0,
-        rev_start: 0,
-        rev_end: 0,
         wall_start: 0,
         wall_end: 0,
         cell: 0,
@@ -224,7 +223,7 @@ impl SphereAux {
 /// The buffers a world works in, supplied by the caller (a static on a controller, `Vec`s on a
 /// workstation). Capacities: bodies, spheres (and `aux`), pairs (two buffers, swapped at each
 /// rebuild), wall pairs (likewise), grid cells (`cells.len() - 1` cells). `pair_results`,
-/// `pair_active` and `reverse` are needed only to step with a parallel
+/// `pair_active` and `cross` are needed only to step with a parallel
 /// [`Executor`](crate::Executor) and may be empty otherwise.
 pub struct Buffers<'a> {
     /// Bodies.
@@ -251,8 +250,9 @@ pub struct Buffers<'a> {
     /// in contact without touching their result's cache line (measured: the parallel path's
     /// extra work fell from 35 % to NN % of the serial step).
     pub pair_active: &'a mut [bool],
-    /// Reverse index: pairs by partner (parallel stepping only; as long as `pairs`, or empty).
-    pub reverse: &'a mut [u32],
+    /// The pairs whose two spheres fall in different threads' ranges (parallel stepping only; as
+    /// long as `pairs`, or empty).
+    pub cross: &'a mut [u32],
 }
 
 /// Storage for a world of fixed capacity that can live in a `static` (no heap).
@@ -313,7 +313,7 @@ impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: us
             cells: &mut self.cells,
             pair_results: &mut [],
             pair_active: &mut [],
-            reverse: &mut [],
+            cross: &mut [],
         }
     }
 }
@@ -325,7 +325,7 @@ pub const BYTES_PER_SPHERE: usize =
     core::mem::size_of::<Sphere>() + core::mem::size_of::<SphereAux>();
 /// Bytes per listed pair (two buffers).
 pub const BYTES_PER_PAIR: usize = 2 * core::mem::size_of::<Pair>();
-/// Extra bytes per listed pair for parallel stepping (results, contact flag and reverse index).
+/// Extra bytes per listed pair for parallel stepping (result, contact flag, cross-list entry).
 pub const BYTES_PER_PAIR_PARALLEL: usize = core::mem::size_of::<PairResult>() + 1 + 4;
 /// Bytes per listed wall pair (two buffers).
 pub const BYTES_PER_WALL_PAIR: usize = 2 * core::mem::size_of::<WallPair>();
@@ -395,16 +395,26 @@ pub struct World<'a> {
     balance: Balance,
 }
 
-/// Where the parallel force phase splits the spheres, moved after every step towards equal work
-/// per thread. Only speed depends on it: every split gives the same bits.
+/// Where the parallel force phase splits the spheres and which pairs cross the split. The
+/// split moves towards equal work per thread whenever the cross lists are remade (after a pair
+/// list rebuild, and every [`Balance::EVERY`] steps). Only speed depends on it: every split gives
+/// the same bits.
 #[derive(Clone, Copy, Debug)]
 struct Balance {
-    /// Ranges of the last split (0: none yet).
+    /// Ranges of the split (0: none yet).
     ranges: usize,
     /// Spheres when it was made.
     spheres: usize,
     /// Range bounds (sphere indices), `ranges + 1` of them.
     bounds: [u32; MAX_TASKS + 1],
+    /// Bounds to use when the cross lists are next made.
+    next: [u32; MAX_TASKS + 1],
+    /// Whether `cross` and `cross_len` hold the cross pairs of `bounds` and the current list.
+    cross_valid: bool,
+    /// Steps since the cross lists were made.
+    age: u32,
+    /// Per range, its cross pairs (at the start of its run of pairs in `cross`).
+    cross_len: [u32; MAX_TASKS],
 }
 
 impl Balance {
@@ -412,7 +422,47 @@ impl Balance {
         ranges: 0,
         spheres: 0,
         bounds: [0; MAX_TASKS + 1],
+        next: [0; MAX_TASKS + 1],
+        cross_valid: false,
+        age: 0,
+        cross_len: [0; MAX_TASKS],
     };
+
+    /// Steps between re-splits when the pair list is not rebuilt.
+    const EVERY: u32 = 64;
+
+    /// The first split: equal shares of listed pairs, wall pairs and spheres.
+    fn first_split(aux: &[SphereAux], ranges: usize, pairs: usize, walls: usize) -> Balance {
+        let n = aux.len();
+        let cost = |s: usize| -> usize {
+            match aux.get(s) {
+                Some(a) => a.pair_start as usize + a.wall_start as usize + s,
+                None => pairs + walls + n,
+            }
+        };
+        let total = cost(n);
+        let mut bal = Balance {
+            ranges,
+            spheres: n,
+            ..Balance::NONE
+        };
+        for t in 1..ranges {
+            let want = total * t / ranges;
+            let (mut lo, mut hi) = (bal.bounds[t - 1] as usize, n);
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if cost(mid) < want {
+                    lo = mid + 1
+                } else {
+                    hi = mid
+                }
+            }
+            bal.bounds[t] = lo as u32;
+        }
+        bal.bounds[ranges] = n as u32;
+        bal.next = bal.bounds;
+        bal
+    }
 
     /// Work of one range in a step, in units of a listed pair that is not in contact: a contact
     /// costs about the model evaluation, a sphere its share of the sums (weights measured on the
@@ -421,8 +471,8 @@ impl Balance {
         pairs as f64 + 2.0 * contacts as f64 + 2.0 * spheres as f64
     }
 
-    /// Move the bounds halfway towards equal shares of `work`, taking the work of each range as
-    /// spread evenly over its spheres.
+    /// Set `next` halfway from `bounds` towards equal shares of `work`, taking the work of each
+    /// range as spread evenly over its spheres.
     fn rebalance(&mut self, work: &[f64]) {
         let r = self.ranges;
         let total: f64 = work.iter().sum();
@@ -430,6 +480,7 @@ impl Balance {
             return;
         }
         let old = self.bounds;
+        self.next = old;
         let mut t = 0usize;
         let mut below = 0.0; // work of the ranges before `t`
         for k in 1..r {
@@ -439,10 +490,14 @@ impl Balance {
                 t += 1;
             }
             let (lo, hi) = (old[t] as f64, old[t + 1] as f64);
-            let frac = if work[t] > 0.0 { ((want - below) / work[t]).clamp(0.0, 1.0) } else { 0.5 };
+            let frac = if work[t] > 0.0 {
+                ((want - below) / work[t]).clamp(0.0, 1.0)
+            } else {
+                0.5
+            };
             let target = lo + frac * (hi - lo);
             let moved = 0.5 * (old[k] as f64 + target);
-            self.bounds[k] = (moved as u32).clamp(self.bounds[k - 1], old[r]);
+            self.next[k] = (moved as u32).clamp(self.next[k - 1], old[r]);
         }
     }
 }
@@ -875,16 +930,16 @@ impl<'a> World<'a> {
         if parallel
             && (self.buf.pair_results.len() < self.buf.pairs.len()
                 || self.buf.pair_active.len() < self.buf.pairs.len()
-                || self.buf.reverse.len() < self.buf.pairs.len())
+                || self.buf.cross.len() < self.buf.pairs.len())
         {
             return Err(StepError::Capacity {
-                what: "parallel buffers (pair_results, pair_active, reverse)",
+                what: "parallel buffers (pair_results, pair_active, cross)",
                 capacity: self
                     .buf
                     .pair_results
                     .len()
                     .min(self.buf.pair_active.len())
-                    .min(self.buf.reverse.len()),
+                    .min(self.buf.cross.len()),
             });
         }
         let dt = self.config.dt;
@@ -1096,9 +1151,18 @@ impl<'a> World<'a> {
             }
         }
         let n_pairs = self.n_pairs;
-        for (k, p) in self.buf.wall_pairs[..self.n_wall_pairs].iter_mut().enumerate() {
+        for (k, p) in self.buf.wall_pairs[..self.n_wall_pairs]
+            .iter_mut()
+            .enumerate()
+        {
             if let Some(c) = eval_wall_pair(&ctx, p) {
-                stats.record(n_pairs + k, c.overlap, c.rmin, p.sphere, Partner::Wall(p.wall));
+                stats.record(
+                    n_pairs + k,
+                    c.overlap,
+                    c.rmin,
+                    p.sphere,
+                    Partner::Wall(p.wall),
+                );
                 let a = &mut aux[p.sphere as usize];
                 a.force += p.force;
                 a.torque += p.torque;
@@ -1107,17 +1171,19 @@ impl<'a> World<'a> {
         self.finish_stats(&[stats])
     }
 
-    /// Pair and wall forces on `exec`, bit-identical to [`Self::forces_serial`]. The spheres are
-    /// split into one contiguous range per thread (balanced by pairs, walls and spheres); pairs
-    /// are listed by their lower sphere `i`, so each range owns a contiguous run of pairs. A
-    /// pair whose `j` lies in a later range ("cross") is evaluated first, in parallel, into
-    /// `pair_results`; then each range starts its spheres' sums with the cross pairs of earlier
-    /// ranges (by `i`, via the reverse index) and walks its own pairs in list order, scattering
-    /// local pairs straight to both spheres and adding its cross pairs' stored results to `i`,
-    /// then its walls. Every sphere so receives its contributions in the serial scatter's order
-    /// (pairs where it is `j`, by `i`; pairs where it is `i`, by `j`; walls), and only cross pairs
-    /// cost the store and the gather (measured on the reference box: storing every pair made the
-    /// parallel path 35 % more work than the serial step).
+    /// Pair and wall forces on `exec`, bit-identical to [`Self::forces_serial`].
+    ///
+    /// The spheres are split into one contiguous range per thread, balanced by measured work;
+    /// pairs are listed by their lower sphere `i`, so each range owns a contiguous run of pairs.
+    /// A pair whose `j` lies in a later range is a cross pair; each range keeps a list of its
+    /// cross pairs (remade after a pair-list rebuild or a re-split). Phase 1 evaluates the cross
+    /// pairs into `pair_results`. Phase 2, per range: the cross pairs of earlier ranges, in list
+    /// order, add their share to this range's spheres `j`; then the range's own pairs in list
+    /// order, a local pair scattering straight to both spheres and a cross pair adding its stored
+    /// result to `i`; then the walls. Every sphere so receives its contributions in the serial
+    /// scatter's order (pairs where it is `j`, by `i`; pairs where it is `i`, by `j`; walls), and
+    /// only the few cross pairs cost a store and a second read. (Storing and gathering every
+    /// pair, as before, made the parallel step 35 % more work than the serial one.)
     fn forces_parallel<M: ContactModel, E: Executor>(
         &mut self,
         model: &M,
@@ -1125,15 +1191,18 @@ impl<'a> World<'a> {
         exec: &E,
     ) -> Option<StepError> {
         struct CrossTask<'t> {
-            lo: u32,
             hi: u32,
             first: usize,
+            remake: bool,
             pairs: &'t mut [Pair],
             results: &'t mut [PairResult],
             active: &'t mut [bool],
+            cross: &'t mut [u32],
+            cross_len: u32,
             stats: TaskStats,
         }
         struct OwnTask<'t> {
+            index: usize,
             lo: u32,
             hi: u32,
             first: usize,
@@ -1146,46 +1215,32 @@ impl<'a> World<'a> {
         let (n_pairs, n_wall_pairs, n) = (self.n_pairs, self.n_wall_pairs, self.n_spheres);
         let guard = self.config.max_overlap_fraction;
         let ranges = exec.threads().clamp(1, MAX_TASKS).min(n.max(1));
-        // Sphere bounds: kept from the last step (rebalanced), or at first equal shares of
-        // listed pairs, wall pairs and spheres.
         if self.balance.ranges != ranges || self.balance.spheres != n {
-            let aux = &self.buf.aux[..n];
-            let cost = |s: usize| -> usize {
-                if s == n {
-                    n_pairs + n_wall_pairs + n
-                } else {
-                    aux[s].pair_start as usize + aux[s].wall_start as usize + s
-                }
-            };
-            let total = cost(n);
-            let mut bal = Balance {
-                ranges,
-                spheres: n,
-                ..Balance::NONE
-            };
-            for t in 1..ranges {
-                let want = total * t / ranges;
-                let (mut lo, mut hi) = (bal.bounds[t - 1] as usize, n);
-                while lo < hi {
-                    let mid = (lo + hi) / 2;
-                    if cost(mid) < want {
-                        lo = mid + 1
-                    } else {
-                        hi = mid
-                    }
-                }
-                bal.bounds[t] = lo as u32;
-            }
-            bal.bounds[ranges] = n as u32;
-            self.balance = bal;
+            self.balance = Balance::first_split(&self.buf.aux[..n], ranges, n_pairs, n_wall_pairs);
         }
-        let bounds: heapless::Vec<usize, { MAX_TASKS + 1 }> = self.balance.bounds[..=ranges]
-            .iter()
-            .map(|&b| b as usize)
-            .collect();
+        let remake = !self.balance.cross_valid || self.balance.age >= Balance::EVERY;
+        if remake {
+            self.balance.bounds = self.balance.next;
+            self.balance.age = 0;
+        }
+        self.balance.age += 1;
+        let bounds = self.balance.bounds;
+        let bounds = &bounds[..=ranges];
         let pair_at = |aux: &[SphereAux], s: usize| {
-            if s == n { n_pairs } else { aux[s].pair_start as usize }
+            if s == n {
+                n_pairs
+            } else {
+                aux[s].pair_start as usize
+            }
         };
+        let mut firsts = [0usize; MAX_TASKS + 1];
+        let mut wall_firsts = [0usize; MAX_TASKS + 1];
+        for (k, &b) in bounds.iter().enumerate() {
+            firsts[k] = pair_at(&self.buf.aux[..n], b as usize);
+            wall_firsts[k] = self.buf.aux[..n]
+                .get(b as usize)
+                .map_or(n_wall_pairs, |a| a.wall_start as usize);
+        }
         let mut stats: heapless::Vec<TaskStats, { 2 * MAX_TASKS }> = heapless::Vec::new();
         let ctx = PairContext::new(
             &self.buf.bodies[..self.n_bodies],
@@ -1197,88 +1252,97 @@ impl<'a> World<'a> {
             range,
         );
 
-        // 1. Cross pairs, into the results.
+        // 1. Cross pairs (found anew when the lists are remade), into the results.
         {
-            let aux = &self.buf.aux[..n];
             let mut list: heapless::Vec<CrossTask<'_>, MAX_TASKS> = heapless::Vec::new();
             let mut pairs = &mut self.buf.pairs[..n_pairs];
             let mut results = &mut self.buf.pair_results[..n_pairs];
             let mut active = &mut self.buf.pair_active[..n_pairs];
-            for w in bounds.windows(2) {
-                let (first, end) = (pair_at(aux, w[0]), pair_at(aux, w[1]));
-                let take = end - first;
+            let mut cross = &mut self.buf.cross[..n_pairs];
+            for t in 0..ranges {
+                let take = firsts[t + 1] - firsts[t];
                 let (p, rest) = core::mem::take(&mut pairs).split_at_mut(take);
                 pairs = rest;
                 let (r, rest) = core::mem::take(&mut results).split_at_mut(take);
                 results = rest;
                 let (a, rest) = core::mem::take(&mut active).split_at_mut(take);
                 active = rest;
+                let (c, rest) = core::mem::take(&mut cross).split_at_mut(take);
+                cross = rest;
                 let _ = list.push(CrossTask {
-                    lo: w[0] as u32,
-                    hi: w[1] as u32,
-                    first,
+                    hi: bounds[t + 1],
+                    first: firsts[t],
+                    remake,
                     pairs: p,
                     results: r,
                     active: a,
+                    cross: c,
+                    cross_len: self.balance.cross_len[t],
                     stats: TaskStats::new(guard),
                 });
             }
             exec.for_each(&mut list, |t| {
-                // Each sphere's pairs are sorted by partner: its cross pairs are a suffix, found
-                // from the end without streaming the range's whole pair list.
-                for a in &aux[t.lo as usize..t.hi as usize] {
-                    let own = a.pair_start as usize - t.first..a.pair_end as usize - t.first;
-                    let cross = own.start
-                        + t.pairs[own.clone()].partition_point(|p| p.j < t.hi);
-                    for k in cross..own.end {
-                        let p = &mut t.pairs[k];
-                        match eval_pair(&ctx, p) {
-                            Some(c) => {
-                                let at = t.first + k;
-                                t.stats
-                                    .record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
-                                t.results[k] = c.result;
-                                t.active[k] = true;
-                            }
-                            None => t.active[k] = false,
+                if t.remake {
+                    let mut len = 0;
+                    for (k, p) in t.pairs.iter().enumerate() {
+                        if p.j >= t.hi {
+                            t.cross[len] = (t.first + k) as u32;
+                            len += 1;
                         }
+                    }
+                    t.cross_len = len as u32;
+                }
+                for &c in &t.cross[..t.cross_len as usize] {
+                    let k = c as usize - t.first;
+                    let p = &mut t.pairs[k];
+                    match eval_pair(&ctx, p) {
+                        Some(res) => {
+                            t.stats.record(
+                                c as usize,
+                                res.overlap,
+                                res.rmin,
+                                p.i,
+                                Partner::Sphere(p.j),
+                            );
+                            t.results[k] = res.result;
+                            t.active[k] = true;
+                        }
+                        None => t.active[k] = false,
                     }
                 }
             });
-            for t in &list {
+            for (k, t) in list.iter().enumerate() {
                 let _ = stats.push(t.stats);
+                self.balance.cross_len[k] = t.cross_len;
             }
         }
+        self.balance.cross_valid = true;
 
         // 2. Per range: earlier ranges' cross pairs, own pairs in list order, walls.
         let results = &self.buf.pair_results[..n_pairs];
         let active = &self.buf.pair_active[..n_pairs];
-        let reverse = &self.buf.reverse[..n_pairs];
+        let cross = &self.buf.cross[..n_pairs];
+        let cross_len = self.balance.cross_len;
         let mut list: heapless::Vec<OwnTask<'_>, MAX_TASKS> = heapless::Vec::new();
         {
             let mut aux = &mut self.buf.aux[..n];
             let mut pairs = &mut self.buf.pairs[..n_pairs];
             let mut wall_pairs = &mut self.buf.wall_pairs[..n_wall_pairs];
-            for w in bounds.windows(2) {
-                let (a, rest) = core::mem::take(&mut aux).split_at_mut(w[1] - w[0]);
+            for t in 0..ranges {
+                let (lo, hi) = (bounds[t] as usize, bounds[t + 1] as usize);
+                let (a, rest) = core::mem::take(&mut aux).split_at_mut(hi - lo);
                 aux = rest;
-                let (first, first_wall) = (
-                    a.first().map_or(n_pairs, |x| x.pair_start as usize),
-                    a.first().map_or(n_wall_pairs, |x| x.wall_start as usize),
-                );
-                let (pairs_end, walls_end) = match aux.first() {
-                    Some(next) => (next.pair_start as usize, next.wall_start as usize),
-                    None => (n_pairs, n_wall_pairs),
-                };
-                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(pairs_end - first);
+                let (first_wall, walls_end) = (wall_firsts[t], wall_firsts[t + 1]);
+                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(firsts[t + 1] - firsts[t]);
                 pairs = rest;
                 let (wp, rest) =
                     core::mem::take(&mut wall_pairs).split_at_mut(walls_end - first_wall);
                 wall_pairs = rest;
                 let _ = list.push(OwnTask {
-                    lo: w[0] as u32,
-                    hi: w[1] as u32,
-                    first,
+                    index: t,
+                    lo: lo as u32,
+                    hi: hi as u32,
+                    first: firsts[t],
                     first_wall,
                     aux: a,
                     pairs: p,
@@ -1288,33 +1352,33 @@ impl<'a> World<'a> {
             }
         }
         exec.for_each(&mut list, |t| {
-            for a in t.aux.iter_mut() {
-                let mut f = DVec3::ZERO;
-                let mut tq = DVec3::ZERO;
-                for &k in &reverse[a.rev_start as usize..a.rev_end as usize] {
+            let (lo, hi) = (t.lo, t.hi);
+            // The accumulators were zeroed with the position update.
+            for u in 0..t.index {
+                for &k in &cross[firsts[u]..firsts[u] + cross_len[u] as usize] {
                     let k = k as usize;
-                    if k >= t.first {
-                        break; // by owner: the rest are this range's own pairs
+                    if !active[k] {
+                        continue;
                     }
-                    if active[k] {
-                        f -= results[k].force;
-                        tq += results[k].torque_j;
+                    let r = &results[k];
+                    if (lo..hi).contains(&r.j) {
+                        let aj = &mut t.aux[(r.j - lo) as usize];
+                        aj.force -= r.force;
+                        aj.torque += r.torque_j;
                     }
                 }
-                a.force = f;
-                a.torque = tq;
             }
-            let lo = t.lo;
             for (k, p) in t.pairs.iter_mut().enumerate() {
                 let at = t.first + k;
-                if p.j >= t.hi {
+                if p.j >= hi {
                     if active[at] {
                         let ai = &mut t.aux[(p.i - lo) as usize];
                         ai.force += results[at].force;
                         ai.torque += results[at].torque_i;
                     }
                 } else if let Some(c) = eval_pair(&ctx, p) {
-                    t.stats.record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
+                    t.stats
+                        .record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
                     let ai = &mut t.aux[(p.i - lo) as usize];
                     ai.force += c.result.force;
                     ai.torque += c.result.torque_i;
@@ -1337,10 +1401,9 @@ impl<'a> World<'a> {
         let mut work = [0.0; MAX_TASKS];
         for (k, t) in list.iter().enumerate() {
             let _ = stats.push(t.stats);
-            let cross = stats[k].contacts;
             work[k] = Balance::work(
                 t.pairs.len() + t.wall_pairs.len(),
-                cross + t.stats.contacts + t.stats.wall_contacts,
+                stats[k].contacts + t.stats.contacts + t.stats.wall_contacts,
                 t.aux.len(),
             );
         }
@@ -1395,12 +1458,13 @@ impl<'a> World<'a> {
     /// Rebuild the pair lists; on a capacity error leave empty, consistent lists (histories are
     /// lost) so that the world can be inspected or stepped again after a larger buffer is lent.
     fn rebuild(&mut self, range: f64) -> Result<(), StepError> {
+        self.balance.cross_valid = false;
         let r = self.rebuild_lists(range);
         if r.is_err() {
             self.n_pairs = 0;
             self.n_wall_pairs = 0;
             for a in &mut self.buf.aux[..self.n_spheres] {
-                (a.pair_start, a.pair_end, a.rev_start, a.rev_end) = (0, 0, 0, 0);
+                (a.pair_start, a.pair_end) = (0, 0);
                 (a.wall_start, a.wall_end) = (0, 0);
             }
             self.needs_build = true;
@@ -1575,28 +1639,6 @@ impl<'a> World<'a> {
         }
         self.n_wall_pairs = nw;
 
-        // Reverse index for the parallel gather: for each sphere, the pairs where it is `j`, ordered
-        // by owner (pairs are in owner order, so a counting sort keeps that).
-        if self.buf.reverse.len() >= np {
-            for a in aux.iter_mut() {
-                a.rev_end = 0;
-            }
-            for p in &self.buf.pairs[..np] {
-                aux[p.j as usize].rev_end += 1;
-            }
-            let mut acc = 0u32;
-            for a in aux.iter_mut() {
-                let count = a.rev_end;
-                a.rev_start = acc;
-                a.rev_end = acc;
-                acc += count;
-            }
-            for (k, p) in self.buf.pairs[..np].iter().enumerate() {
-                let a = &mut aux[p.j as usize];
-                self.buf.reverse[a.rev_end as usize] = k as u32;
-                a.rev_end += 1;
-            }
-        }
         for (a, s) in aux.iter_mut().zip(spheres) {
             a.ref_position = s.position;
         }
@@ -1848,6 +1890,7 @@ fn eval_pair<M: ContactModel>(ctx: &PairContext<'_, M>, p: &mut Pair) -> Option<
             force: f,
             torque_i: lever_i.cross(f) + out.torque_i,
             torque_j: out.torque_j - lever_j.cross(f),
+            j: p.j,
         },
         overlap,
         rmin: si.radius.min(sj.radius),

@@ -54,7 +54,7 @@ pub struct HeapStorage {
     cells: Vec<u32>,
     pair_results: Vec<PairResult>,
     pair_active: Vec<bool>,
-    reverse: Vec<u32>,
+    cross: Vec<u32>,
 }
 
 impl HeapStorage {
@@ -71,7 +71,7 @@ impl HeapStorage {
             cells: vec![0; c.cells + 1],
             pair_results: vec![PairResult::ZERO; c.pairs],
             pair_active: vec![false; c.pairs],
-            reverse: vec![0; c.pairs],
+            cross: vec![0; c.pairs],
         }
     }
 
@@ -88,7 +88,7 @@ impl HeapStorage {
             cells: &mut self.cells,
             pair_results: &mut self.pair_results,
             pair_active: &mut self.pair_active,
-            reverse: &mut self.reverse,
+            cross: &mut self.cross,
         }
     }
 }
