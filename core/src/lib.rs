@@ -62,6 +62,6 @@ pub use shape::{CubicClump, ShapeBuilder, SolidSphere};
 pub use wall::{Wall, WallShape};
 pub use world::{
     BYTES_PER_BODY, BYTES_PER_PAIR, BYTES_PER_PAIR_PARALLEL, BYTES_PER_SPHERE, BYTES_PER_WALL_PAIR,
-    Buffers, MAX_WALLS, Pair, PairResult, Sphere, SphereAux, StaticStorage, StepStats, WallPair,
-    World, WorldConfig,
+    Buffers, MAX_WALLS, PARALLEL_MIN_SPHERES, Pair, PairResult, Sphere, SphereAux, StaticStorage,
+    StepStats, WallPair, World, WorldConfig,
 };

@@ -318,6 +318,12 @@ impl<const B: usize, const S: usize, const P: usize, const W: usize, const G: us
     }
 }
 
+/// Fewer spheres than this step on the calling thread whatever the executor: forking costs more
+/// than it saves (measured on the settled box with 2 threads against 1: 0.69x at 1,000 spheres,
+/// 0.99x at 2,000, 1.33x at 4,000; the 700-sphere direct shear took 45 s instead of 36 s).
+/// Results are the same bits either way.
+pub const PARALLEL_MIN_SPHERES: usize = 2048;
+
 /// Bytes of storage per body, sphere, pair and wall pair: what a world costs.
 pub const BYTES_PER_BODY: usize = core::mem::size_of::<Body>();
 /// Bytes per sphere (sphere plus its list bookkeeping).
@@ -926,7 +932,7 @@ impl<'a> World<'a> {
         hooks: &mut H,
         exec: &E,
     ) -> Result<(), StepError> {
-        let parallel = exec.threads() > 1;
+        let parallel = exec.threads() > 1 && self.n_spheres >= PARALLEL_MIN_SPHERES;
         if parallel
             && (self.buf.pair_results.len() < self.buf.pairs.len()
                 || self.buf.pair_active.len() < self.buf.pairs.len()
@@ -998,9 +1004,9 @@ impl<'a> World<'a> {
                 walls: &self.walls,
             };
             hooks.after_forces(&mut ctx);
-            self.kick_all(exec, tasks, g, dt, false)
+            self.kick_all(exec, parallel, tasks, g, dt, false)
         } else {
-            self.kick_all(exec, tasks, g, dt, true)
+            self.kick_all(exec, parallel, tasks, g, dt, true)
         };
         // An overlap beyond the guard usually causes the non-finite state: report it first.
         if let Some(e) = overlap_error {
@@ -1072,6 +1078,7 @@ impl<'a> World<'a> {
     fn kick_all<E: Executor>(
         &mut self,
         exec: &E,
+        parallel: bool,
         tasks: usize,
         g: DVec3,
         dt: f64,
@@ -1083,7 +1090,7 @@ impl<'a> World<'a> {
             bad: Option<u32>,
         }
         let aux = &self.buf.aux[..self.n_spheres];
-        if exec.threads() == 1 {
+        if !parallel {
             // On the calling thread: an executor (a one-thread pool) would move the bodies to
             // another core's cache every step.
             let mut bad = None;

@@ -248,6 +248,10 @@ struct BenchArgs {
     /// (a multiple of 1000).
     #[arg(long, value_name = "N")]
     trace_every: Option<u64>,
+    /// Also time one thread on the same world, in blocks of 100 steps alternating with the
+    /// timed stage's, and report the speed-up (the timed stage then runs twice as many steps).
+    #[arg(long)]
+    baseline: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -1937,6 +1941,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
         timed_steps: a.steps,
         rolling_friction: a.rolling_friction,
         threads: a.threads,
+        baseline: a.baseline,
     };
     if !(a.rolling_friction >= 0.0 && a.rolling_friction.is_finite()) {
         return Err(BadInput(format!(
@@ -1986,6 +1991,16 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             report.sphere_steps_per_s / 1e6,
             report.threads
         );
+        if let (Some(b), Some(x)) = (
+            report.baseline_1_thread_particle_steps_per_s,
+            report.speedup_vs_1_thread,
+        ) {
+            crate::outln!(
+                "baseline: 1 thread on the same world, alternating blocks of {} steps: {:.3} M particle-steps/s; speed-up {x:.2}x",
+                bench::BASELINE_BLOCK,
+                b / 1e6
+            );
+        }
         crate::outln!(
             "contacts per particle {:.3}, wall contacts {}, pair-list builds in the timed stage {}",
             report.contacts_per_particle,

@@ -25,7 +25,13 @@ pub struct BenchOptions {
     pub rolling_friction: f64,
     /// Threads (settling and the timed stage).
     pub threads: usize,
+    /// Also time one thread, in blocks of [`BASELINE_BLOCK`] steps alternating with the timed
+    /// stage's, so that both see the same (still evolving) packing.
+    pub baseline: bool,
 }
+
+/// Steps per block when the timed stage alternates with its 1-thread baseline.
+pub const BASELINE_BLOCK: u64 = 100;
 
 impl Default for BenchOptions {
     fn default() -> Self {
@@ -36,6 +42,7 @@ impl Default for BenchOptions {
             timed_steps: 2_000,
             rolling_friction: 0.05,
             threads: 1,
+            baseline: false,
         }
     }
 }
@@ -63,6 +70,13 @@ pub struct BenchReport {
     pub particle_steps_per_s: f64,
     /// Sphere-steps per second in the timed stage.
     pub sphere_steps_per_s: f64,
+    /// With `--baseline`: particle-steps per second of one thread on the same world, timed in
+    /// blocks alternating with the timed stage's (the baseline of the same run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline_1_thread_particle_steps_per_s: Option<f64>,
+    /// `particle_steps_per_s` over the 1-thread baseline.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speedup_vs_1_thread: Option<f64>,
     /// Particle–particle contacts per particle at the end (both partners counted).
     pub contacts_per_particle: f64,
     /// Sphere–wall contacts at the end.
@@ -150,15 +164,38 @@ pub fn run(
         t_settle = t0.elapsed().as_secs_f64();
         let model = PaperModel::default();
         let r0 = world.stats().rebuilds;
-        let t1 = Instant::now();
-        exec.install(|| {
-            for _ in 0..opts.timed_steps {
-                world.step_with(&model, &mut (), exec)?;
+        // The timed stage, alternating with the 1-thread baseline when asked.
+        let (mut timed, mut base) = (0.0, 0.0);
+        let mut done = 0;
+        while done < opts.timed_steps {
+            let block = if opts.baseline {
+                BASELINE_BLOCK.min(opts.timed_steps - done)
+            } else {
+                opts.timed_steps
+            };
+            let t1 = Instant::now();
+            exec.install(|| {
+                for _ in 0..block {
+                    world.step_with(&model, &mut (), exec)?;
+                }
+                Ok::<(), StepError>(())
+            })?;
+            timed += t1.elapsed().as_secs_f64();
+            if opts.baseline {
+                let t2 = Instant::now();
+                for _ in 0..block {
+                    world.step_with(&model, &mut (), &())?;
+                }
+                base += t2.elapsed().as_secs_f64();
             }
-            Ok::<(), StepError>(())
-        })?;
-        let timed = t1.elapsed().as_secs_f64();
+            done += block;
+        }
+        // With a baseline the end state is after both stages' steps.
+        let (contacts, wall_contacts) = (contacts_per_particle(world), world.stats().wall_contacts);
+        let (kinetic, rebuilds) = (world.kinetic_energy(), world.stats().rebuilds - r0);
         let n = world.bodies().len();
+        let baseline =
+            (opts.baseline && base > 0.0).then(|| n as f64 * opts.timed_steps as f64 / base);
         let ns = world.spheres().len();
         Ok::<_, StepError>(BenchReport {
             particle: match opts.particle {
@@ -174,10 +211,12 @@ pub fn run(
             timed_wall_time_s: timed,
             particle_steps_per_s: n as f64 * opts.timed_steps as f64 / timed,
             sphere_steps_per_s: ns as f64 * opts.timed_steps as f64 / timed,
-            contacts_per_particle: contacts_per_particle(world),
-            wall_contacts: world.stats().wall_contacts,
-            kinetic_energy_j: world.kinetic_energy(),
-            timed_rebuilds: world.stats().rebuilds - r0,
+            baseline_1_thread_particle_steps_per_s: baseline,
+            speedup_vs_1_thread: baseline.map(|b| n as f64 * opts.timed_steps as f64 / timed / b),
+            contacts_per_particle: contacts,
+            wall_contacts,
+            kinetic_energy_j: kinetic,
+            timed_rebuilds: rebuilds,
             memory_bytes: bytes,
             bytes_per_sphere: chufa_core::BYTES_PER_SPHERE,
             bytes_per_pair: chufa_core::BYTES_PER_PAIR,

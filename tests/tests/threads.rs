@@ -6,15 +6,16 @@ use chufa_contact::PaperModel;
 use chufa_rigs::Particle;
 
 fn run(particle: Particle, threads: usize) -> Vec<chufa_core::Body> {
-    // 2,000 particles falling and colliding for 6,000 steps: many contacts open and close, the
+    // 3,000 particles (above the core's parallel threshold) falling and colliding for 6,000 steps: many contacts open and close, the
     // pair list is rebuilt many times, walls are hit. Settling runs on `threads` too.
     let opts = BenchOptions {
         particle,
-        count: 2000,
+        count: 3000,
         settle_steps: 12_000,
         timed_steps: 0,
         rolling_friction: 0.05,
         threads,
+        baseline: false,
     };
     with_settled(
         &opts,
@@ -66,11 +67,12 @@ impl chufa_core::Executor for SevenBackwards {
 fn seven_ranges_in_reverse_order_are_bit_identical() {
     let opts = BenchOptions {
         particle: Particle::Sphere,
-        count: 2000,
+        count: 3000,
         settle_steps: 12_000,
         timed_steps: 0,
         rolling_friction: 0.05,
         threads: 1,
+        baseline: false,
     };
     let after = |exec_seven: bool| {
         with_settled(
