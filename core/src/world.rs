@@ -243,12 +243,11 @@ pub struct Buffers<'a> {
     /// Grid cell starts.
     pub cells: &'a mut [u32],
     /// Per-pair results (parallel stepping only; as long as `pairs`, or empty). Written and read
-    /// only for pairs in contact.
+    /// only for cross pairs in contact.
     pub pair_results: &'a mut [PairResult],
-    /// Per pair, whether it was in contact this step (parallel stepping only; as long as `pairs`,
-    /// or empty). A byte apart from the results, so the gather skips the many listed pairs not
-    /// in contact without touching their result's cache line (measured: the parallel path's
-    /// extra work fell from 35 % to NN % of the serial step).
+    /// Per pair, whether a cross pair was in contact this step (parallel stepping only; as long
+    /// as `pairs`, or empty): a byte apart from the results, so that a cross pair not in contact
+    /// costs no result cache line.
     pub pair_active: &'a mut [bool],
     /// The pairs whose two spheres fall in different threads' ranges (parallel stepping only; as
     /// long as `pairs`, or empty).
@@ -976,7 +975,7 @@ impl<'a> World<'a> {
             || range != self.built_range
             || libm::sqrt(max_disp2) + wall_moved >= half_skin
         {
-            self.rebuild(range)?;
+            self.rebuild_on(range, exec, parallel)?;
         }
         self.time += dt;
         self.steps += 1;
@@ -1465,8 +1464,18 @@ impl<'a> World<'a> {
     /// Rebuild the pair lists; on a capacity error leave empty, consistent lists (histories are
     /// lost) so that the world can be inspected or stepped again after a larger buffer is lent.
     fn rebuild(&mut self, range: f64) -> Result<(), StepError> {
+        self.rebuild_on(range, &(), false)
+    }
+
+    /// [`Self::rebuild`], searching partners on `exec` when `parallel`.
+    fn rebuild_on<E: Executor>(
+        &mut self,
+        range: f64,
+        exec: &E,
+        parallel: bool,
+    ) -> Result<(), StepError> {
         self.balance.cross_valid = false;
-        let r = self.rebuild_lists(range);
+        let r = self.rebuild_lists(range, exec, parallel);
         if r.is_err() {
             self.n_pairs = 0;
             self.n_wall_pairs = 0;
@@ -1480,7 +1489,12 @@ impl<'a> World<'a> {
     }
 
     /// Rebuild the pair lists from a cell grid, carrying histories over.
-    fn rebuild_lists(&mut self, range: f64) -> Result<(), StepError> {
+    fn rebuild_lists<E: Executor>(
+        &mut self,
+        range: f64,
+        exec: &E,
+        parallel: bool,
+    ) -> Result<(), StepError> {
         let n = self.n_spheres;
         let skin = self.config.skin;
         let lo = self.config.domain_min;
@@ -1532,75 +1546,68 @@ impl<'a> World<'a> {
         // Sphere pairs, per owner in index order, partners sorted.
         core::mem::swap(&mut self.buf.pairs, &mut self.buf.pairs_back);
         let old = &self.buf.pairs_back[..self.n_pairs];
-        let new = &mut *self.buf.pairs;
         let bodies = &self.buf.bodies[..self.n_bodies];
-        let mut np = 0usize;
-        for s in 0..n {
-            let si = spheres[s];
-            let kin_i = bodies[si.body as usize].inv_mass == 0.0;
-            let c = grid.coords(si.position);
-            let start = np;
-            for dz in -1i32..=1 {
-                let z = c[2] as i32 + dz;
-                if z < 0 || z >= grid.dims[2] as i32 {
-                    continue;
-                }
-                for dy in -1i32..=1 {
-                    let y = c[1] as i32 + dy;
-                    if y < 0 || y >= grid.dims[1] as i32 {
-                        continue;
-                    }
-                    let x0 = (c[0] as i32 - 1).max(0) as u32;
-                    let x1 = (c[0] + 1).min(grid.dims[0] - 1);
-                    // Cells adjacent in x are contiguous in the sorted order: one range.
-                    let first = grid.index([x0, y as u32, z as u32]) as usize;
-                    let last = grid.index([x1, y as u32, z as u32]) as usize;
-                    for k in cells[first]..cells[last + 1] {
-                        let t = aux[k as usize].sorted as usize;
-                        if t <= s {
-                            continue;
-                        }
-                        let st = &spheres[t];
-                        if st.body == si.body {
-                            continue;
-                        }
-                        if kin_i && bodies[st.body as usize].inv_mass == 0.0 {
-                            continue;
-                        }
-                        let cut = si.radius + st.radius + range + skin;
-                        if (si.position - st.position).length_squared() < cut * cut {
+        let cells = &self.buf.cells[..nc + 1];
+        let found = if parallel && self.buf.cross.len() >= n + 1 {
+            find_pairs_parallel(
+                exec,
+                &mut self.buf.cross[..],
+                &mut self.buf.pairs[..],
+                old,
+                spheres,
+                bodies,
+                aux,
+                cells,
+                &grid,
+                (range, skin),
+            )
+        } else {
+            None
+        };
+        let np = match found {
+            Some(r) => r?,
+            None => {
+                let new = &mut *self.buf.pairs;
+                let mut np = 0usize;
+                for s in 0..n {
+                    let start = np;
+                    let fits = search_partners(
+                        s,
+                        spheres,
+                        bodies,
+                        aux,
+                        cells,
+                        &grid,
+                        (range, skin),
+                        |t| {
                             if np >= new.len() {
-                                return Err(StepError::Capacity {
-                                    what: "pairs",
-                                    capacity: new.len(),
-                                });
+                                return false;
                             }
                             new[np] = Pair {
                                 i: s as u32,
-                                j: t as u32,
+                                j: t,
                                 ..Pair::ZERO
                             };
                             np += 1;
-                        }
+                            true
+                        },
+                    );
+                    if !fits {
+                        return Err(StepError::Capacity {
+                            what: "pairs",
+                            capacity: new.len(),
+                        });
                     }
+                    let mine = &mut new[start..np];
+                    mine.sort_unstable_by_key(|p| p.j);
+                    let prev = &old[aux[s].pair_start as usize..aux[s].pair_end as usize];
+                    carry_histories(mine, prev);
+                    aux[s].pair_start = start as u32;
+                    aux[s].pair_end = np as u32;
                 }
+                np
             }
-            let mine = &mut new[start..np];
-            mine.sort_unstable_by_key(|p| p.j);
-            // Carry histories over: both lists are sorted by partner.
-            let prev = &old[aux[s].pair_start as usize..aux[s].pair_end as usize];
-            let mut k = 0;
-            for p in mine.iter_mut() {
-                while k < prev.len() && prev[k].j < p.j {
-                    k += 1;
-                }
-                if k < prev.len() && prev[k].j == p.j {
-                    *p = prev[k];
-                }
-            }
-            aux[s].pair_start = start as u32;
-            aux[s].pair_end = np as u32;
-        }
+        };
         self.n_pairs = np;
 
         // Sphere–wall pairs.
@@ -1710,6 +1717,204 @@ fn drift(
         }
     }
     max_disp2
+}
+
+/// Call `push(t)` for every sphere `t > s` of another body within `range + skin` of touching `s`
+/// (not two kinematic bodies), in cell order; false as soon as `push` refuses.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn search_partners(
+    s: usize,
+    spheres: &[Sphere],
+    bodies: &[Body],
+    aux: &[SphereAux],
+    cells: &[u32],
+    grid: &Grid,
+    (range, skin): (f64, f64),
+    mut push: impl FnMut(u32) -> bool,
+) -> bool {
+    let si = spheres[s];
+    let kin_i = bodies[si.body as usize].inv_mass == 0.0;
+    let c = grid.coords(si.position);
+    for dz in -1i32..=1 {
+        let z = c[2] as i32 + dz;
+        if z < 0 || z >= grid.dims[2] as i32 {
+            continue;
+        }
+        for dy in -1i32..=1 {
+            let y = c[1] as i32 + dy;
+            if y < 0 || y >= grid.dims[1] as i32 {
+                continue;
+            }
+            let x0 = (c[0] as i32 - 1).max(0) as u32;
+            let x1 = (c[0] + 1).min(grid.dims[0] - 1);
+            // Cells adjacent in x are contiguous in the sorted order: one range.
+            let first = grid.index([x0, y as u32, z as u32]) as usize;
+            let last = grid.index([x1, y as u32, z as u32]) as usize;
+            for k in cells[first]..cells[last + 1] {
+                let t = aux[k as usize].sorted as usize;
+                if t <= s {
+                    continue;
+                }
+                let st = &spheres[t];
+                if st.body == si.body {
+                    continue;
+                }
+                if kin_i && bodies[st.body as usize].inv_mass == 0.0 {
+                    continue;
+                }
+                let cut = si.radius + st.radius + range + skin;
+                if (si.position - st.position).length_squared() < cut * cut && !push(t as u32) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Carry histories from the previous list of the same owner (both sorted by partner).
+#[inline(always)]
+fn carry_histories(mine: &mut [Pair], prev: &[Pair]) {
+    let mut k = 0;
+    for p in mine.iter_mut() {
+        while k < prev.len() && prev[k].j < p.j {
+            k += 1;
+        }
+        if k < prev.len() && prev[k].j == p.j {
+            *p = prev[k];
+        }
+    }
+}
+
+/// The pair search on `exec`, giving the serial search's list exactly: each thread searches an
+/// equal share of the spheres into its share of `scratch` (per sphere: the count, then the
+/// sorted partners); then each writes its pairs at its offset, carrying histories over. `None`
+/// when a share of `scratch` is too small (the caller searches serially); `Some(Err)` when the
+/// pairs exceed the list's capacity.
+#[allow(clippy::too_many_arguments)]
+fn find_pairs_parallel<E: Executor>(
+    exec: &E,
+    scratch: &mut [u32],
+    new: &mut [Pair],
+    old: &[Pair],
+    spheres: &[Sphere],
+    bodies: &[Body],
+    aux: &mut [SphereAux],
+    cells: &[u32],
+    grid: &Grid,
+    reach: (f64, f64),
+) -> Option<Result<usize, StepError>> {
+    struct Search<'t> {
+        lo: usize,
+        hi: usize,
+        scratch: &'t mut [u32],
+        used: usize,
+        fits: bool,
+    }
+    struct Write<'t> {
+        lo: usize,
+        start: usize,
+        scratch: &'t [u32],
+        aux: &'t mut [SphereAux],
+        new: &'t mut [Pair],
+    }
+    let n = spheres.len();
+    let ranges = exec.threads().clamp(1, MAX_TASKS).min(n.max(1));
+    let share = scratch.len() / ranges;
+    let mut list: heapless::Vec<Search<'_>, MAX_TASKS> = heapless::Vec::new();
+    let mut rest = &mut scratch[..share * ranges];
+    for t in 0..ranges {
+        let (seg, r) = core::mem::take(&mut rest).split_at_mut(share);
+        rest = r;
+        let _ = list.push(Search {
+            lo: n * t / ranges,
+            hi: n * (t + 1) / ranges,
+            scratch: seg,
+            used: 0,
+            fits: true,
+        });
+    }
+    {
+        let aux = &*aux;
+        exec.for_each(&mut list, |t| {
+            for s in t.lo..t.hi {
+                let at = t.used;
+                if at >= t.scratch.len() {
+                    t.fits = false;
+                    return;
+                }
+                let mut used = at + 1;
+                let seg = &mut *t.scratch;
+                let fits = search_partners(s, spheres, bodies, aux, cells, grid, reach, |j| {
+                    if used >= seg.len() {
+                        return false;
+                    }
+                    seg[used] = j;
+                    used += 1;
+                    true
+                });
+                if !fits {
+                    t.fits = false;
+                    return;
+                }
+                seg[at] = (used - at - 1) as u32;
+                seg[at + 1..used].sort_unstable();
+                t.used = used;
+            }
+        });
+    }
+    if list.iter().any(|t| !t.fits) {
+        return None;
+    }
+    let total: usize = list.iter().map(|t| t.used - (t.hi - t.lo)).sum();
+    if total > new.len() {
+        return Some(Err(StepError::Capacity {
+            what: "pairs",
+            capacity: new.len(),
+        }));
+    }
+    let mut writes: heapless::Vec<Write<'_>, MAX_TASKS> = heapless::Vec::new();
+    let mut aux_rest = &mut *aux;
+    let mut new_rest = &mut new[..total];
+    let mut start = 0;
+    for t in &list {
+        let count = t.used - (t.hi - t.lo);
+        let (a, r) = core::mem::take(&mut aux_rest).split_at_mut(t.hi - t.lo);
+        aux_rest = r;
+        let (p, r) = core::mem::take(&mut new_rest).split_at_mut(count);
+        new_rest = r;
+        let _ = writes.push(Write {
+            lo: t.lo,
+            start,
+            scratch: &t.scratch[..t.used],
+            aux: a,
+            new: p,
+        });
+        start += count;
+    }
+    exec.for_each(&mut writes, |w| {
+        let (mut pos, mut k) = (0, 0);
+        for (d, a) in w.aux.iter_mut().enumerate() {
+            let count = w.scratch[pos] as usize;
+            let js = &w.scratch[pos + 1..pos + 1 + count];
+            pos += 1 + count;
+            let s = (w.lo + d) as u32;
+            let mine = &mut w.new[k..k + count];
+            for (p, &j) in mine.iter_mut().zip(js) {
+                *p = Pair {
+                    i: s,
+                    j,
+                    ..Pair::ZERO
+                };
+            }
+            carry_histories(mine, &old[a.pair_start as usize..a.pair_end as usize]);
+            a.pair_start = (w.start + k) as u32;
+            a.pair_end = (w.start + k + count) as u32;
+            k += count;
+        }
+    });
+    Some(Ok(total))
 }
 
 /// Second half-kick; false when the body's state is no longer finite.
