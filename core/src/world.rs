@@ -1548,24 +1548,37 @@ impl<'a> World<'a> {
         let old = &self.buf.pairs_back[..self.n_pairs];
         let bodies = &self.buf.bodies[..self.n_bodies];
         let cells = &self.buf.cells[..nc + 1];
-        let found = if parallel && self.buf.cross.len() >= n + 1 {
-            find_pairs_parallel(
+        let found = if parallel {
+            per_sphere_lists(
                 exec,
                 &mut self.buf.cross[..],
                 &mut self.buf.pairs[..],
-                old,
-                spheres,
-                bodies,
                 aux,
-                cells,
-                &grid,
-                (range, skin),
+                |s, aux, push| {
+                    search_partners(s, spheres, bodies, aux, cells, &grid, (range, skin), push)
+                },
+                |s, js, mine: &mut [Pair], a, first| {
+                    for (p, &j) in mine.iter_mut().zip(js) {
+                        *p = Pair {
+                            i: s,
+                            j,
+                            ..Pair::ZERO
+                        };
+                    }
+                    carry_histories(mine, &old[a.pair_start as usize..a.pair_end as usize]);
+                    a.pair_start = first as u32;
+                    a.pair_end = (first + mine.len()) as u32;
+                },
             )
         } else {
             None
         };
+        let pairs_full = StepError::Capacity {
+            what: "pairs",
+            capacity: self.buf.pairs.len(),
+        };
         let np = match found {
-            Some(r) => r?,
+            Some(r) => r.ok_or(pairs_full)?,
             None => {
                 let new = &mut *self.buf.pairs;
                 let mut np = 0usize;
@@ -1613,44 +1626,82 @@ impl<'a> World<'a> {
         // Sphere–wall pairs.
         core::mem::swap(&mut self.buf.wall_pairs, &mut self.buf.wall_pairs_back);
         let old = &self.buf.wall_pairs_back[..self.n_wall_pairs];
-        let new = &mut *self.buf.wall_pairs;
-        let mut nw = 0usize;
-        for s in 0..n {
+        let walls = &self.walls[..];
+        // Walls have infinite mass: a kinematic body against a wall has no dynamics (and an
+        // infinite equivalent mass).
+        let wall_search = |s: usize, push: &mut dyn FnMut(u32) -> bool| -> bool {
             let si = &spheres[s];
-            let start = nw;
-            // Walls have infinite mass: a kinematic body against a wall has no dynamics (and an
-            // infinite equivalent mass).
-            let kinematic = bodies[si.body as usize].inv_mass == 0.0;
+            if bodies[si.body as usize].inv_mass == 0.0 {
+                return true;
+            }
             let reach = si.radius + range + skin;
-            let prev = &old[aux[s].wall_start as usize..aux[s].wall_end as usize];
-            for (w, wall) in self.walls.iter().enumerate() {
-                if !wall.enabled || kinematic {
+            for (w, wall) in walls.iter().enumerate() {
+                if !wall.enabled {
                     continue;
                 }
                 if let Some(p) = wall.shape.proximity(si.position, reach) {
-                    if p.distance < reach {
-                        if nw >= new.len() {
-                            return Err(StepError::Capacity {
-                                what: "wall pairs",
-                                capacity: new.len(),
-                            });
-                        }
-                        new[nw] = prev
-                            .iter()
-                            .find(|q| q.wall as usize == w)
-                            .copied()
-                            .unwrap_or(WallPair {
-                                sphere: s as u32,
-                                wall: w as u16,
-                                ..WallPair::ZERO
-                            });
-                        nw += 1;
+                    if p.distance < reach && !push(w as u32) {
+                        return false;
                     }
                 }
             }
-            aux[s].wall_start = start as u32;
-            aux[s].wall_end = nw as u32;
-        }
+            true
+        };
+        let wall_write =
+            |s: u32, ws: &[u32], mine: &mut [WallPair], a: &mut SphereAux, first: usize| {
+                let prev = &old[a.wall_start as usize..a.wall_end as usize];
+                for (p, &w) in mine.iter_mut().zip(ws) {
+                    *p = prev
+                        .iter()
+                        .find(|q| q.wall as u32 == w)
+                        .copied()
+                        .unwrap_or(WallPair {
+                            sphere: s,
+                            wall: w as u16,
+                            ..WallPair::ZERO
+                        });
+                }
+                a.wall_start = first as u32;
+                a.wall_end = (first + mine.len()) as u32;
+            };
+        let walls_full = StepError::Capacity {
+            what: "wall pairs",
+            capacity: self.buf.wall_pairs.len(),
+        };
+        let found = if parallel {
+            per_sphere_lists(
+                exec,
+                &mut self.buf.cross[..],
+                &mut self.buf.wall_pairs[..],
+                aux,
+                |s, _, push| wall_search(s, push),
+                wall_write,
+            )
+        } else {
+            None
+        };
+        let nw = match found {
+            Some(r) => r.ok_or(walls_full)?,
+            None => {
+                let new = &mut *self.buf.wall_pairs;
+                let mut nw = 0usize;
+                let mut ws = [0u32; MAX_WALLS];
+                for (s, a) in aux.iter_mut().enumerate() {
+                    let mut k = 0;
+                    wall_search(s, &mut |w| {
+                        ws[k] = w;
+                        k += 1;
+                        true
+                    });
+                    if nw + k > new.len() {
+                        return Err(walls_full);
+                    }
+                    wall_write(s as u32, &ws[..k], &mut new[nw..nw + k], a, nw);
+                    nw += k;
+                }
+                nw
+            }
+        };
         self.n_wall_pairs = nw;
 
         for (a, s) in aux.iter_mut().zip(spheres) {
@@ -1787,24 +1838,20 @@ fn carry_histories(mine: &mut [Pair], prev: &[Pair]) {
     }
 }
 
-/// The pair search on `exec`, giving the serial search's list exactly: each thread searches an
-/// equal share of the spheres into its share of `scratch` (per sphere: the count, then the
-/// sorted partners); then each writes its pairs at its offset, carrying histories over. `None`
-/// when a share of `scratch` is too small (the caller searches serially); `Some(Err)` when the
-/// pairs exceed the list's capacity.
-#[allow(clippy::too_many_arguments)]
-fn find_pairs_parallel<E: Executor>(
+/// Per-sphere lists (pairs, wall pairs) built on `exec`, identical to the serial loop's: each
+/// thread runs `search(s, aux, push)` for an equal share of the spheres into its share of
+/// `scratch` (per sphere: the count, then the items, sorted), then writes its spheres' entries at
+/// its offset with `write(s, items, entries, aux_of_s, first_index)`. `None` when a share of
+/// `scratch` is too small (the caller builds serially); `Some(None)` when the entries exceed
+/// `out`; else the number of entries.
+fn per_sphere_lists<E: Executor, T: Send>(
     exec: &E,
     scratch: &mut [u32],
-    new: &mut [Pair],
-    old: &[Pair],
-    spheres: &[Sphere],
-    bodies: &[Body],
+    out: &mut [T],
     aux: &mut [SphereAux],
-    cells: &[u32],
-    grid: &Grid,
-    reach: (f64, f64),
-) -> Option<Result<usize, StepError>> {
+    search: impl Fn(usize, &[SphereAux], &mut dyn FnMut(u32) -> bool) -> bool + Sync,
+    write: impl Fn(u32, &[u32], &mut [T], &mut SphereAux, usize) + Sync,
+) -> Option<Option<usize>> {
     struct Search<'t> {
         lo: usize,
         hi: usize,
@@ -1812,14 +1859,14 @@ fn find_pairs_parallel<E: Executor>(
         used: usize,
         fits: bool,
     }
-    struct Write<'t> {
+    struct Write<'t, T> {
         lo: usize,
         start: usize,
         scratch: &'t [u32],
         aux: &'t mut [SphereAux],
-        new: &'t mut [Pair],
+        out: &'t mut [T],
     }
-    let n = spheres.len();
+    let n = aux.len();
     let ranges = exec.threads().clamp(1, MAX_TASKS).min(n.max(1));
     let share = scratch.len() / ranges;
     let mut list: heapless::Vec<Search<'_>, MAX_TASKS> = heapless::Vec::new();
@@ -1846,11 +1893,11 @@ fn find_pairs_parallel<E: Executor>(
                 }
                 let mut used = at + 1;
                 let seg = &mut *t.scratch;
-                let fits = search_partners(s, spheres, bodies, aux, cells, grid, reach, |j| {
+                let fits = search(s, aux, &mut |item| {
                     if used >= seg.len() {
                         return false;
                     }
-                    seg[used] = j;
+                    seg[used] = item;
                     used += 1;
                     true
                 });
@@ -1868,28 +1915,25 @@ fn find_pairs_parallel<E: Executor>(
         return None;
     }
     let total: usize = list.iter().map(|t| t.used - (t.hi - t.lo)).sum();
-    if total > new.len() {
-        return Some(Err(StepError::Capacity {
-            what: "pairs",
-            capacity: new.len(),
-        }));
+    if total > out.len() {
+        return Some(None);
     }
-    let mut writes: heapless::Vec<Write<'_>, MAX_TASKS> = heapless::Vec::new();
+    let mut writes: heapless::Vec<Write<'_, T>, MAX_TASKS> = heapless::Vec::new();
     let mut aux_rest = &mut *aux;
-    let mut new_rest = &mut new[..total];
+    let mut out_rest = &mut out[..total];
     let mut start = 0;
     for t in &list {
         let count = t.used - (t.hi - t.lo);
         let (a, r) = core::mem::take(&mut aux_rest).split_at_mut(t.hi - t.lo);
         aux_rest = r;
-        let (p, r) = core::mem::take(&mut new_rest).split_at_mut(count);
-        new_rest = r;
+        let (o, r) = core::mem::take(&mut out_rest).split_at_mut(count);
+        out_rest = r;
         let _ = writes.push(Write {
             lo: t.lo,
             start,
             scratch: &t.scratch[..t.used],
             aux: a,
-            new: p,
+            out: o,
         });
         start += count;
     }
@@ -1897,24 +1941,19 @@ fn find_pairs_parallel<E: Executor>(
         let (mut pos, mut k) = (0, 0);
         for (d, a) in w.aux.iter_mut().enumerate() {
             let count = w.scratch[pos] as usize;
-            let js = &w.scratch[pos + 1..pos + 1 + count];
+            let items = &w.scratch[pos + 1..pos + 1 + count];
             pos += 1 + count;
-            let s = (w.lo + d) as u32;
-            let mine = &mut w.new[k..k + count];
-            for (p, &j) in mine.iter_mut().zip(js) {
-                *p = Pair {
-                    i: s,
-                    j,
-                    ..Pair::ZERO
-                };
-            }
-            carry_histories(mine, &old[a.pair_start as usize..a.pair_end as usize]);
-            a.pair_start = (w.start + k) as u32;
-            a.pair_end = (w.start + k + count) as u32;
+            write(
+                (w.lo + d) as u32,
+                items,
+                &mut w.out[k..k + count],
+                a,
+                w.start + k,
+            );
             k += count;
         }
     });
-    Some(Ok(total))
+    Some(Some(total))
 }
 
 /// Second half-kick; false when the body's state is no longer finite.
