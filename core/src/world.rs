@@ -932,11 +932,13 @@ impl<'a> World<'a> {
         exec: &E,
     ) -> Result<(), StepError> {
         let parallel = exec.threads() > 1 && self.n_spheres >= PARALLEL_MIN_SPHERES;
-        if parallel
-            && (self.buf.pair_results.len() < self.buf.pairs.len()
-                || self.buf.pair_active.len() < self.buf.pairs.len()
-                || self.buf.cross.len() < self.buf.pairs.len())
-        {
+        if parallel && {
+            // Either pair buffer may be the list after the next rebuild.
+            let pairs = self.buf.pairs.len().max(self.buf.pairs_back.len());
+            self.buf.pair_results.len() < pairs
+                || self.buf.pair_active.len() < pairs
+                || self.buf.cross.len() < pairs
+        } {
             return Err(StepError::Capacity {
                 what: "parallel buffers (pair_results, pair_active, cross)",
                 capacity: self
@@ -2033,17 +2035,22 @@ impl TaskStats {
         }
     }
 
-    /// Count a contact; track the worst overlap and the first one beyond the guard (always a new
-    /// worst, so the division happens only then).
+    /// Count a contact; track the worst overlap and the first one beyond the guard (always near
+    /// a new worst, so the division happens only then).
     #[inline(always)]
     fn record(&mut self, at: usize, overlap: f64, rmin: f64, sphere: u32, partner: Partner) {
         match partner {
             Partner::Sphere(_) => self.contacts += 1,
             Partner::Wall(_) => self.wall_contacts += 1,
         }
-        if overlap > self.worst * rmin {
+        // The product only screens out contacts that cannot be a new worst; its margin (far above
+        // rounding) keeps the screen from dropping a tie, so `worst` is the exact maximum of the
+        // quotients whatever the split into tasks.
+        if overlap >= self.worst * rmin * (1.0 - 1e-12) {
             let frac = overlap / rmin;
-            self.worst = frac;
+            if frac > self.worst {
+                self.worst = frac;
+            }
             if frac > self.guard && self.first.is_none() {
                 self.first = Some((at, sphere, partner, frac));
             }

@@ -248,8 +248,8 @@ struct BenchArgs {
     /// (a multiple of 1000).
     #[arg(long, value_name = "N")]
     trace_every: Option<u64>,
-    /// Also time one thread on the same world, in blocks of 100 steps alternating with the
-    /// timed stage's, and report the speed-up (the timed stage then runs twice as many steps).
+    /// Also time one thread on the same world, in blocks of 500 steps alternating with the
+    /// timed stage's, and report the speed-up (the world then runs twice as many steps).
     #[arg(long)]
     baseline: bool,
 }

@@ -30,8 +30,10 @@ pub struct BenchOptions {
     pub baseline: bool,
 }
 
-/// Steps per block when the timed stage alternates with its 1-thread baseline.
-pub const BASELINE_BLOCK: u64 = 100;
+/// Steps per block when the timed stage alternates with its 1-thread baseline: long against the
+/// pool's 20 ms of spinning after the last fork and the cache refill at each switch (a block of
+/// the reference box takes about 0.7 s on one thread).
+pub const BASELINE_BLOCK: u64 = 500;
 
 impl Default for BenchOptions {
     fn default() -> Self {
@@ -83,7 +85,7 @@ pub struct BenchReport {
     pub wall_contacts: usize,
     /// Kinetic energy at the end, J.
     pub kinetic_energy_j: f64,
-    /// Pair-list builds during the timed stage.
+    /// Pair-list builds during the timed stage (its N-thread blocks only, with a baseline).
     pub timed_rebuilds: u64,
     /// Bytes of world storage allocated.
     pub memory_bytes: usize,
@@ -163,9 +165,8 @@ pub fn run(
     let result = with_settled(opts, progress, |world, bytes, exec| {
         t_settle = t0.elapsed().as_secs_f64();
         let model = PaperModel::default();
-        let r0 = world.stats().rebuilds;
         // The timed stage, alternating with the 1-thread baseline when asked.
-        let (mut timed, mut base) = (0.0, 0.0);
+        let (mut timed, mut base, mut rebuilds) = (0.0, 0.0, 0);
         let mut done = 0;
         while done < opts.timed_steps {
             let block = if opts.baseline {
@@ -173,6 +174,7 @@ pub fn run(
             } else {
                 opts.timed_steps
             };
+            let r1 = world.stats().rebuilds;
             let t1 = Instant::now();
             exec.install(|| {
                 for _ in 0..block {
@@ -181,6 +183,7 @@ pub fn run(
                 Ok::<(), StepError>(())
             })?;
             timed += t1.elapsed().as_secs_f64();
+            rebuilds += world.stats().rebuilds - r1;
             if opts.baseline {
                 let t2 = Instant::now();
                 for _ in 0..block {
@@ -192,7 +195,7 @@ pub fn run(
         }
         // With a baseline the end state is after both stages' steps.
         let (contacts, wall_contacts) = (contacts_per_particle(world), world.stats().wall_contacts);
-        let (kinetic, rebuilds) = (world.kinetic_energy(), world.stats().rebuilds - r0);
+        let kinetic = world.kinetic_energy();
         let n = world.bodies().len();
         let baseline =
             (opts.baseline && base > 0.0).then(|| n as f64 * opts.timed_steps as f64 / base);

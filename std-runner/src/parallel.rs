@@ -33,9 +33,10 @@ const SPIN_LOOPS: u32 = 1 << 12;
 pub struct Threads {
     n: usize,
     shared: Arc<Shared>,
-    /// Held by the thread that owns the current job; a second caller (another thread, or a task
-    /// that forks again) runs its tasks serially instead of waiting.
-    owner: Mutex<()>,
+    /// Set while a thread owns the current job; a second caller (another thread, or a task that
+    /// forks again) runs its tasks serially instead of waiting. (A flag, not a mutex: a task's
+    /// panic must not poison it and leave the pool serial for good.)
+    busy: AtomicBool,
     workers: Vec<JoinHandle<()>>,
 }
 
@@ -93,21 +94,22 @@ impl Threads {
             park: Mutex::new(()),
             wake: Condvar::new(),
         });
-        let mut workers = Vec::with_capacity(n - 1);
+        let mut pool = Threads {
+            n,
+            shared,
+            busy: AtomicBool::new(false),
+            workers: Vec::with_capacity(n - 1),
+        };
         for k in 1..n {
-            let s = Arc::clone(&shared);
+            let s = Arc::clone(&pool.shared);
+            // On failure, dropping `pool` stops the workers already started.
             let handle = std::thread::Builder::new()
                 .name(format!("chufa-worker-{k}"))
                 .spawn(move || worker(&s, k))
                 .map_err(|e| format!("cannot start {n} threads: {e}"))?;
-            workers.push(handle);
+            pool.workers.push(handle);
         }
-        Ok(Threads {
-            n,
-            shared,
-            owner: Mutex::new(()),
-            workers,
-        })
+        Ok(pool)
     }
 
     /// Run `f` (a stepping loop). Kept for callers written against a pool that must be entered;
@@ -241,11 +243,23 @@ impl Executor for Threads {
             tasks.iter_mut().for_each(f);
             return;
         }
-        let Ok(_owner) = self.owner.try_lock() else {
+        if self
+            .busy
+            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .is_err()
+        {
             // Nested or concurrent use: correct on this thread alone.
             tasks.iter_mut().for_each(f);
             return;
-        };
+        }
+        /// Clears `busy` when the job ends, unwinding included.
+        struct Release<'a>(&'a AtomicBool);
+        impl Drop for Release<'_> {
+            fn drop(&mut self) {
+                self.0.store(false, Ordering::Release);
+            }
+        }
+        let _release = Release(&self.busy);
         let payload = Payload {
             tasks: tasks.as_mut_ptr(),
             f: &f,
@@ -274,10 +288,11 @@ impl Executor for Threads {
                 std::thread::yield_now();
             }
         }
+        let worker_panicked = s.panicked.swap(false, Ordering::Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
         }
-        if s.panicked.swap(false, Ordering::Relaxed) {
+        if worker_panicked {
             panic!("a task panicked on a worker thread");
         }
     }
@@ -330,6 +345,25 @@ mod tests {
         let mut w = vec![0u8; 8];
         pool.for_each(&mut w, |x| *x = 2);
         assert!(w.iter().all(|&x| x == 2), "the pool survives a panic");
+        // ... and still runs tasks on both threads (a poisoned owner lock once left it serial).
+        let mut ids = vec![None; 8];
+        pool.for_each(&mut ids, |id| {
+            std::thread::sleep(Duration::from_millis(2));
+            *id = Some(std::thread::current().id());
+        });
+        let first = ids[0];
+        assert!(
+            ids.iter().any(|&id| id != first),
+            "still parallel after a panic"
+        );
+        // Panics on both threads in one job leave no stale flag for the next job.
+        let mut all: Vec<u32> = (0..8).collect();
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            pool.for_each(&mut all, |_| panic!("every task"))
+        }));
+        assert!(r.is_err());
+        pool.for_each(&mut all, |x| *x = 7);
+        assert!(all.iter().all(|&x| x == 7));
     }
 
     #[test]
