@@ -1143,39 +1143,17 @@ impl<'a> World<'a> {
             model,
             range,
         );
-        // Accumulators were zeroed with the position update; scatter in list order (i ascending,
-        // then j): each sphere receives the pairs where it is `j` (by i), then those where it is
-        // `i` (by j), then its walls — an order fixed by the active contacts alone.
-        let aux = &mut self.buf.aux[..self.n_spheres];
-        for (at, p) in self.buf.pairs[..self.n_pairs].iter_mut().enumerate() {
-            if let Some(c) = eval_pair(&ctx, p) {
-                stats.record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
-                let ai = &mut aux[p.i as usize];
-                ai.force += c.result.force;
-                ai.torque += c.result.torque_i;
-                let aj = &mut aux[p.j as usize];
-                aj.force -= c.result.force;
-                aj.torque += c.result.torque_j;
-            }
-        }
-        let n_pairs = self.n_pairs;
-        for (k, p) in self.buf.wall_pairs[..self.n_wall_pairs]
-            .iter_mut()
-            .enumerate()
-        {
-            if let Some(c) = eval_wall_pair(&ctx, p) {
-                stats.record(
-                    n_pairs + k,
-                    c.overlap,
-                    c.rmin,
-                    p.sphere,
-                    Partner::Wall(p.wall),
-                );
-                let a = &mut aux[p.sphere as usize];
-                a.force += p.force;
-                a.torque += p.torque;
-            }
-        }
+        // The whole world as one range: nothing crosses, nothing is stored.
+        sum_range(
+            &ctx,
+            (0, self.n_spheres as u32),
+            (0, 0, self.n_pairs),
+            &mut self.buf.aux[..self.n_spheres],
+            &mut self.buf.pairs[..self.n_pairs],
+            &mut self.buf.wall_pairs[..self.n_wall_pairs],
+            (&[], &[]),
+            &mut stats,
+        );
         self.finish_stats(&[stats])
     }
 
@@ -1234,20 +1212,13 @@ impl<'a> World<'a> {
         self.balance.age += 1;
         let bounds = self.balance.bounds;
         let bounds = &bounds[..=ranges];
-        let pair_at = |aux: &[SphereAux], s: usize| {
-            if s == n {
-                n_pairs
-            } else {
-                aux[s].pair_start as usize
-            }
-        };
+        // Each range's first pair and wall pair (the lists' ends for the bound `n`).
         let mut firsts = [0usize; MAX_TASKS + 1];
         let mut wall_firsts = [0usize; MAX_TASKS + 1];
         for (k, &b) in bounds.iter().enumerate() {
-            firsts[k] = pair_at(&self.buf.aux[..n], b as usize);
-            wall_firsts[k] = self.buf.aux[..n]
-                .get(b as usize)
-                .map_or(n_wall_pairs, |a| a.wall_start as usize);
+            let a = self.buf.aux[..n].get(b as usize);
+            firsts[k] = a.map_or(n_pairs, |a| a.pair_start as usize);
+            wall_firsts[k] = a.map_or(n_wall_pairs, |a| a.wall_start as usize);
         }
         let mut stats: heapless::Vec<TaskStats, { 2 * MAX_TASKS }> = heapless::Vec::new();
         let ctx = PairContext::new(
@@ -1376,35 +1347,16 @@ impl<'a> World<'a> {
                     }
                 }
             }
-            for (k, p) in t.pairs.iter_mut().enumerate() {
-                let at = t.first + k;
-                if p.j >= hi {
-                    if active[at] {
-                        let ai = &mut t.aux[(p.i - lo) as usize];
-                        ai.force += results[at].force;
-                        ai.torque += results[at].torque_i;
-                    }
-                } else if let Some(c) = eval_pair(&ctx, p) {
-                    t.stats
-                        .record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
-                    let ai = &mut t.aux[(p.i - lo) as usize];
-                    ai.force += c.result.force;
-                    ai.torque += c.result.torque_i;
-                    let aj = &mut t.aux[(p.j - lo) as usize];
-                    aj.force -= c.result.force;
-                    aj.torque += c.result.torque_j;
-                }
-            }
-            for (k, p) in t.wall_pairs.iter_mut().enumerate() {
-                if let Some(c) = eval_wall_pair(&ctx, p) {
-                    let at = n_pairs + t.first_wall + k;
-                    t.stats
-                        .record(at, c.overlap, c.rmin, p.sphere, Partner::Wall(p.wall));
-                    let a = &mut t.aux[(p.sphere - lo) as usize];
-                    a.force += p.force;
-                    a.torque += p.torque;
-                }
-            }
+            sum_range(
+                &ctx,
+                (lo, hi),
+                (t.first, t.first_wall, n_pairs),
+                t.aux,
+                t.pairs,
+                t.wall_pairs,
+                (results, active),
+                &mut t.stats,
+            );
         });
         let mut work = [0.0; MAX_TASKS];
         for (k, t) in list.iter().enumerate() {
@@ -1550,6 +1502,12 @@ impl<'a> World<'a> {
         let old = &self.buf.pairs_back[..self.n_pairs];
         let bodies = &self.buf.bodies[..self.n_bodies];
         let cells = &self.buf.cells[..nc + 1];
+        // A sphere's new pairs, sorted by partner, take the histories of its old ones.
+        let place_pairs = |mine: &mut [Pair], a: &mut SphereAux, first: usize| {
+            carry_histories(mine, &old[a.pair_start as usize..a.pair_end as usize]);
+            a.pair_start = first as u32;
+            a.pair_end = (first + mine.len()) as u32;
+        };
         let found = if parallel {
             per_sphere_lists(
                 exec,
@@ -1567,9 +1525,7 @@ impl<'a> World<'a> {
                             ..Pair::ZERO
                         };
                     }
-                    carry_histories(mine, &old[a.pair_start as usize..a.pair_end as usize]);
-                    a.pair_start = first as u32;
-                    a.pair_end = (first + mine.len()) as u32;
+                    place_pairs(mine, a, first);
                 },
             )
         } else {
@@ -1615,10 +1571,7 @@ impl<'a> World<'a> {
                     }
                     let mine = &mut new[start..np];
                     mine.sort_unstable_by_key(|p| p.j);
-                    let prev = &old[aux[s].pair_start as usize..aux[s].pair_end as usize];
-                    carry_histories(mine, prev);
-                    aux[s].pair_start = start as u32;
-                    aux[s].pair_end = np as u32;
+                    place_pairs(mine, &mut aux[s], start);
                 }
                 np
             }
@@ -1770,6 +1723,53 @@ fn drift(
         }
     }
     max_disp2
+}
+
+/// Sums of one range of spheres, `lo..hi` (the whole world when serial), in the serial scatter's
+/// order: its pairs in list order, a pair inside the range scattering straight to both spheres
+/// and a cross pair (partner at or beyond `hi`) adding its stored result to `i`; then its walls.
+/// `first` and `first_wall` are the positions of the range's first pair and wall pair, so that
+/// overlap errors carry list positions; the accumulators were zeroed with the position update
+/// (and, in parallel, already hold the earlier ranges' cross pairs).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn sum_range<M: ContactModel>(
+    ctx: &PairContext<'_, M>,
+    (lo, hi): (u32, u32),
+    (first, first_wall, n_pairs): (usize, usize, usize),
+    aux: &mut [SphereAux],
+    pairs: &mut [Pair],
+    wall_pairs: &mut [WallPair],
+    (results, active): (&[PairResult], &[bool]),
+    stats: &mut TaskStats,
+) {
+    for (k, p) in pairs.iter_mut().enumerate() {
+        let at = first + k;
+        if p.j >= hi {
+            if active[at] {
+                let ai = &mut aux[(p.i - lo) as usize];
+                ai.force += results[at].force;
+                ai.torque += results[at].torque_i;
+            }
+        } else if let Some(c) = eval_pair(ctx, p) {
+            stats.record(at, c.overlap, c.rmin, p.i, Partner::Sphere(p.j));
+            let ai = &mut aux[(p.i - lo) as usize];
+            ai.force += c.result.force;
+            ai.torque += c.result.torque_i;
+            let aj = &mut aux[(p.j - lo) as usize];
+            aj.force -= c.result.force;
+            aj.torque += c.result.torque_j;
+        }
+    }
+    for (k, p) in wall_pairs.iter_mut().enumerate() {
+        if let Some(c) = eval_wall_pair(ctx, p) {
+            let at = n_pairs + first_wall + k;
+            stats.record(at, c.overlap, c.rmin, p.sphere, Partner::Wall(p.wall));
+            let a = &mut aux[(p.sphere - lo) as usize];
+            a.force += p.force;
+            a.torque += p.torque;
+        }
+    }
 }
 
 /// Call `push(t)` for every sphere `t > s` of another body within `range + skin` of touching `s`

@@ -112,16 +112,14 @@ fn settle(
     let model = PaperModel::default();
     let mut done = 0;
     while done < steps {
-        // Stepping runs on the pool in blocks of 1000 steps; progress reports come between them.
+        // Progress reports come between blocks of 1000 steps.
         let block = 1000.min(steps - done);
-        exec.install(|| {
-            for _ in 0..block {
-                world.step_with(&model, &mut (), exec)?;
-                let _ = rig.control(world);
-            }
-            Ok(())
-        })
-        .map_err(BenchError::Step)?;
+        for _ in 0..block {
+            world
+                .step_with(&model, &mut (), exec)
+                .map_err(BenchError::Step)?;
+            let _ = rig.control(world);
+        }
         done += block;
         if done % 1000 == 0 {
             progress(done, world);
@@ -176,12 +174,9 @@ pub fn run(
             };
             let r1 = world.stats().rebuilds;
             let t1 = Instant::now();
-            exec.install(|| {
-                for _ in 0..block {
-                    world.step_with(&model, &mut (), exec)?;
-                }
-                Ok::<(), StepError>(())
-            })?;
+            for _ in 0..block {
+                world.step_with(&model, &mut (), exec)?;
+            }
             timed += t1.elapsed().as_secs_f64();
             rebuilds += world.stats().rebuilds - r1;
             if opts.baseline {

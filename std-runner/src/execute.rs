@@ -124,8 +124,7 @@ pub fn execute_hooked<R: Rig + Send, M: ContactModel, H: Hooks + Send>(
     if start.is_none() && !on_step(&world, rig) {
         return Ok(outcome(rig, &world, 0.0));
     }
-    let result =
-        threads.install(|| run_rig(rig, &mut world, model, hooks, threads, max, &mut on_step));
+    let result = run_rig(rig, &mut world, model, hooks, threads, max, &mut on_step);
     result.map_err(|error| RunError::Step {
         error,
         time_s: world.time(),

@@ -111,12 +111,6 @@ impl Threads {
         }
         Ok(pool)
     }
-
-    /// Run `f` (a stepping loop). Kept for callers written against a pool that must be entered;
-    /// this pool needs no entering, so it just calls `f`.
-    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
-        f()
-    }
 }
 
 unsafe fn noop(_: *const (), _: usize) {}

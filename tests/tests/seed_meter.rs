@@ -23,13 +23,10 @@ fn run_on(rig: &mut SeedMeter, threads: &chufa::parallel::Threads) {
     let mut hooks = rig.suction();
     let max = rig.max_steps(&world);
     let model = PaperModel::default();
-    threads
-        .install(|| {
-            run_rig(rig, &mut world, &model, &mut hooks, threads, max, |_, _| {
-                true
-            })
-        })
-        .unwrap();
+    run_rig(rig, &mut world, &model, &mut hooks, threads, max, |_, _| {
+        true
+    })
+    .unwrap();
     assert_eq!(rig.phase(), "done", "the run ended before its window");
 }
 
