@@ -205,6 +205,8 @@ tuple_model!(A 0, B 1);
 tuple_model!(A 0, B 1, C 2);
 tuple_model!(A 0, B 1, C 2, D 3);
 tuple_model!(A 0, B 1, C 2, D 3, E 4);
+tuple_model!(A 0, B 1, C 2, D 3, E 4, F 5);
+tuple_model!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 
 /// Opt-in hooks into the step, in the manner of rapier's `PhysicsHooks`: all methods have no-op
 /// defaults and `()` implements the trait, so a world that needs none pays nothing.

@@ -612,6 +612,34 @@ const BULK_MATERIALS: &[Spec] = &[
         doc: "seed-box work of adhesion",
     },
     Spec {
+        key: "seed_seed.bridge_volume_nl",
+        unit: "nL",
+        default: "0",
+        kind: number(0.0, false, 1e3, false),
+        doc: "seed-seed water bridge volume per contact (capillary force, Willett et al. 2000; an effect the paper's model lacks)",
+    },
+    Spec {
+        key: "seed_box.bridge_volume_nl",
+        unit: "nL",
+        default: "0",
+        kind: number(0.0, false, 1e3, false),
+        doc: "seed-box water bridge volume per contact",
+    },
+    Spec {
+        key: "seed_seed.epsd_rolling_friction",
+        unit: "1",
+        default: "0",
+        kind: number(0.0, false, 1.0, false),
+        doc: "seed-seed EPSD rolling friction (Ai et al. 2011 type C spring-dashpot), beside the constant torque's (set rolling_friction = 0 for EPSD instead)",
+    },
+    Spec {
+        key: "seed_box.epsd_rolling_friction",
+        unit: "1",
+        default: "0",
+        kind: number(0.0, false, 1.0, false),
+        doc: "seed-box EPSD rolling friction",
+    },
+    Spec {
         key: "box",
         unit: "",
         default: "pmma",
@@ -1504,17 +1532,27 @@ fn effects_model(
 }
 
 fn builtin_effects(p: &std::collections::BTreeMap<String, params::Param>) -> EffectsModel {
+    let n = |k: &str| params::number(p, k).unwrap_or(0.0);
     (
         chufa_contact::HertzMindlin,
         chufa_contact::ConstantTorque,
+        chufa_contact::EpsdRolling {
+            particle_friction: n("seed_seed.epsd_rolling_friction"),
+            wall_friction: n("seed_box.epsd_rolling_friction"),
+            model: chufa_contact::Epsd::default(),
+        },
         chufa_contact::LinearCohesion {
-            particle_j_m3: params::number(p, "seed_seed.cohesion_j_m3").unwrap_or(0.0),
-            wall_j_m3: params::number(p, "seed_box.cohesion_j_m3").unwrap_or(0.0),
+            particle_j_m3: n("seed_seed.cohesion_j_m3"),
+            wall_j_m3: n("seed_box.cohesion_j_m3"),
         },
         chufa_contact::ConstantAdhesion {
-            particle_j_m2: params::number(p, "seed_seed.adhesion_j_m2").unwrap_or(0.0),
-            wall_j_m2: params::number(p, "seed_box.adhesion_j_m2").unwrap_or(0.0),
+            particle_j_m2: n("seed_seed.adhesion_j_m2"),
+            wall_j_m2: n("seed_box.adhesion_j_m2"),
         },
+        chufa_contact::LiquidBridge::water(
+            n("seed_seed.bridge_volume_nl") * 1e-12,
+            n("seed_box.bridge_volume_nl") * 1e-12,
+        ),
     )
 }
 

@@ -102,6 +102,27 @@ pub const EFFECTS: &[EffectDef] = &[
         presence: Presence::ZeroIsAbsent,
     },
     EffectDef {
+        name: "epsd_rolling",
+        doc: "elastic-plastic spring-dashpot rolling resistance (Ai et al. 2011 type C) beside the constant torque, seed-seed and seed-wall tied",
+        keys: &[
+            "seed_seed.epsd_rolling_friction",
+            "seed_box.epsd_rolling_friction",
+        ],
+        lo: 0.0,
+        hi: 0.5,
+        probe: 0.05,
+        presence: Presence::ZeroIsAbsent,
+    },
+    EffectDef {
+        name: "liquid_bridge",
+        doc: "water bridges at every contact (capillary force, Willett et al. 2000), seed-seed and seed-wall tied, nL",
+        keys: &["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"],
+        lo: 0.0,
+        hi: 1000.0,
+        probe: 20.0,
+        presence: Presence::ZeroIsAbsent,
+    },
+    EffectDef {
         name: "size_spread",
         doc: "seed volume spread as a multiple of the measured one (Table 2), offered for monodisperse models",
         keys: &["size_spread"],

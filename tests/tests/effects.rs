@@ -1,6 +1,8 @@
 //! Effect plugins against closed forms.
 
-use chufa_contact::{ConstantAdhesion, ConstantTorque, HertzMindlin, LinearCohesion};
+use chufa_contact::{
+    ConstantAdhesion, ConstantTorque, Epsd, EpsdRolling, HertzMindlin, LinearCohesion, LiquidBridge,
+};
 use chufa_core::glam::DVec3;
 use chufa_core::{BodyDesc, Clump, ContactModel, Wall};
 use chufa_tests::{one_material, storage, world};
@@ -101,4 +103,117 @@ fn constant_adhesion_sphere_rests_at_the_closed_form_overlap() {
     );
     // The adhesion dominates the weight here, so the check has teeth.
     assert!(ConstantAdhesion::force_n(gamma, R) > 100.0 * mg);
+}
+
+#[test]
+fn liquid_bridge_sphere_rests_at_the_closed_form_overlap() {
+    // A bridge to a wall pulls 2π (2R) γ cos θ at contact (Willett's force at the Derjaguin
+    // radius 2R* = 2R), whatever the overlap: 4/3 E* √R δ^{3/2} = m g + 4π R γ. 0.1 % as for
+    // the other effects.
+    let v = 5e-12;
+    let bridge = LiquidBridge::water(0.0, v);
+    let f0 = 4.0 * std::f64::consts::PI * R * bridge.surface_tension_n_m;
+    assert_eq!(bridge.force_n(v, 2.0 * R, 0.0), f0);
+    let (e_star, mg) = e_star_and_weight();
+    let want = (3.0 * (mg + f0) / (4.0 * e_star * R.sqrt())).powf(2.0 / 3.0);
+    let overlap = resting_overlap(&(HertzMindlin, bridge));
+    assert!(
+        (overlap - want).abs() < 1e-3 * want,
+        "overlap {overlap}, closed form {want}"
+    );
+    // The bridge is as strong as the weight here (3.7 against 3.5 mN), so the check has teeth.
+    assert!(f0 > mg, "{f0} vs {mg}");
+}
+
+/// A ball leaving a wall it touches at `v0` (no gravity, so only the bridge acts: Hertz does not
+/// at positive gaps); its speed once the gap has passed rupture, or None if it came back.
+fn leave_wall(bridge: &LiquidBridge, v0: f64) -> Option<f64> {
+    let ball: Clump = Clump::sphere(R, RHO, 0);
+    let mut s = storage(1, 1);
+    let mut w = world(&mut s, one_material(0.5, 0.5, 0.0), 1e-7, 0.05);
+    let mut d = BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, R));
+    d.velocity = DVec3::new(0.0, 0.0, v0);
+    w.add_body(d, &ball.spheres).unwrap();
+    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let model = (HertzMindlin, *bridge);
+    let sc = bridge.rupture_gap_m(bridge.wall_volume_m3);
+    for _ in 0..200_000 {
+        w.step(&model, &mut ()).unwrap();
+        let b = w.bodies()[0];
+        if b.position.z - R > 1.5 * sc {
+            return Some(b.velocity.z);
+        }
+        if b.velocity.z < 0.0 {
+            return None;
+        }
+    }
+    panic!("neither left nor came back");
+}
+
+#[test]
+fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_slower_one() {
+    // The work to break the bridge is W = ∫₀^Sc F(s) ds (Simpson, 20 000 intervals: exact far
+    // below the bound). A ball leaving at v0 above √(2W/m) keeps √(v0² − 2W/m); below, it comes
+    // back. Bound 0.1 % on the final speed (measured 7e-5): the time step (1e-7 s) resolves the
+    // 17 µm range in over a thousand steps; what is left is the jump at rupture (F(Sc) = F0/1200).
+    let v = 5e-12;
+    let bridge = LiquidBridge::water(0.0, v);
+    let sc = bridge.rupture_gap_m(v);
+    let n = 20_000;
+    let h = sc / n as f64;
+    let f = |x: f64| bridge.force_n(v, 2.0 * R, x.min(sc * (1.0 - 1e-12)));
+    let mut work = f(0.0) + f(sc);
+    for k in 1..n {
+        work += if k % 2 == 1 { 4.0 } else { 2.0 } * f(k as f64 * h);
+    }
+    work *= h / 3.0;
+    let m = Clump::<1>::sphere(R, RHO, 0).mass;
+    let vc = (2.0 * work / m).sqrt();
+    let v0 = 1.2 * vc;
+    let want = (v0 * v0 - vc * vc).sqrt();
+    let got = leave_wall(&bridge, v0).expect("the ball must leave");
+    assert!((got - want).abs() < 1e-3 * want, "left at {got}, closed form {want}");
+    assert!(leave_wall(&bridge, 0.9 * vc).is_none(), "a slower ball is held");
+    // Without the bridge it leaves at v0 exactly (nothing acts at a positive gap).
+    let off = leave_wall(&LiquidBridge::water(0.0, 0.0), v0).unwrap();
+    assert_eq!(off, v0);
+}
+
+/// A ball rolling on a plane at 0.2 m/s for 0.1 s under `model` with the table's rolling
+/// friction `mu_r`; its final velocity and spin.
+fn roll<M: ContactModel>(mu_r: f64, model: &M) -> (DVec3, DVec3) {
+    let ball: Clump = Clump::sphere(R, RHO, 0);
+    let mut s = storage(1, 1);
+    let mut w = world(&mut s, one_material(0.3, 0.5, mu_r), 5e-6, 0.05);
+    let mut cfg = *w.config();
+    cfg.gravity = DVec3::new(0.0, 0.0, -G);
+    w.set_config(cfg).unwrap();
+    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let mut d = BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, R - 1e-7));
+    d.velocity = DVec3::new(0.2, 0.0, 0.0);
+    d.angular_velocity = DVec3::new(0.0, 0.2 / R, 0.0);
+    w.add_body(d, &ball.spheres).unwrap();
+    for _ in 0..20_000 {
+        w.step(model, &mut ()).unwrap();
+    }
+    (w.bodies()[0].velocity, w.bodies()[0].angular_velocity)
+}
+
+#[test]
+fn epsd_rolling_effect_is_the_epsd_model_at_its_own_friction() {
+    // Beside a table μr of 0, the effect at μr = 0.05 is EPSD at 0.05 step for step (the same
+    // bits), so the EPSD verification (walls.rs: 5/7 μr g within 2 %) holds for it; at 0 it
+    // does nothing.
+    let effect = EpsdRolling {
+        particle_friction: 0.0,
+        wall_friction: 0.05,
+        model: Epsd::default(),
+    };
+    let a = roll(0.0, &(HertzMindlin, effect));
+    let b = roll(0.05, &(HertzMindlin, Epsd::default()));
+    assert_eq!(a, b);
+    // It did decelerate the ball (0.1 s at 5/7 μr g = 0.35 m/s²: 0.2 → 0.165 m/s).
+    assert!(a.0.x < 0.18, "{:?}", a.0);
+    let c = roll(0.0, &(HertzMindlin, EpsdRolling::default()));
+    assert!(c.0.x > 0.199, "{:?}", c.0);
 }

@@ -6,16 +6,19 @@
 //!   (paper eq. 12).
 //! - [`Epsd`]: elastic–plastic spring–dashpot rolling resistance (Ai et al. 2011, model type C).
 //! - [`PerPairRolling`]: picks one of the two per material pair.
-//! - [`LinearCohesion`] (EDEM's linear cohesion) and [`ConstantAdhesion`] (simplified JKR):
-//!   effects the paper's model lacks.
+//! - [`EpsdRolling`]: EPSD with its own μr, beside or instead of the constant torque.
+//! - [`LinearCohesion`] (EDEM's linear cohesion), [`ConstantAdhesion`] (simplified JKR) and
+//!   [`LiquidBridge`] (capillary bridges, Willett et al. 2000): effects the paper's model lacks.
 //! - [`materials`]: the paper's materials and pair values.
 //!
 //! Models compose as tuples: `(HertzMindlin, ConstantTorque)` is the paper's model.
 #![no_std]
 
+pub mod bridge;
 pub mod cohesion;
 pub mod materials;
 
+pub use bridge::LiquidBridge;
 pub use cohesion::{ConstantAdhesion, LinearCohesion};
 
 use chufa_core::glam::DVec3;
@@ -209,6 +212,45 @@ impl ContactModel for Epsd {
     }
 }
 
+/// EPSD rolling resistance ([`Epsd`]) with its own rolling friction, beside whatever rolling model
+/// the pair table's μr drives: the way a run switches EPSD on as an effect (`seed_seed.
+/// epsd_rolling_friction`) without changing the paper's constant torque. With the table's μr
+/// at 0 it is EPSD *instead of* the constant torque; with both set the two moments add (their
+/// limits add too: (μr + μr,EPSD) R* |Fn| while rolling).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EpsdRolling {
+    /// μr of the EPSD spring on particle–particle contacts (0: off).
+    pub particle_friction: f64,
+    /// μr of the EPSD spring on particle–wall contacts (0: off).
+    pub wall_friction: f64,
+    /// The spring–dashpot model.
+    pub model: Epsd,
+}
+
+impl ContactModel for EpsdRolling {
+    fn capabilities(&self) -> Capabilities {
+        Capabilities::default()
+    }
+
+    #[inline(always)]
+    fn force(&self, g: &ContactGeometry, p: &PairParams, h: &mut History, out: &mut ContactForce) {
+        let mu = if g.wall {
+            self.wall_friction
+        } else {
+            self.particle_friction
+        };
+        // Off: the history's rolling slot stays the table's rolling model's.
+        if mu == 0.0 {
+            return;
+        }
+        let p = PairParams {
+            rolling_friction: mu,
+            ..*p
+        };
+        self.model.force(g, &p, h, out);
+    }
+}
+
 /// Which rolling model a pair uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RollingKind {
@@ -269,6 +311,8 @@ pub type PaperModel = (HertzMindlin, ConstantTorque);
 pub type EffectsModel = (
     HertzMindlin,
     ConstantTorque,
+    EpsdRolling,
     LinearCohesion,
     ConstantAdhesion,
+    LiquidBridge,
 );

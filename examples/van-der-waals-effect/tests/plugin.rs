@@ -1,53 +1,46 @@
 //! The plugin's force law against its closed form, and the plugin in the command.
 
-use chufa_capillary::Capillary;
+use chufa_vdw::{CUTOFF_M, VanDerWaals};
 use std::process::Command;
 
 #[test]
-fn willett_force_at_contact_and_rupture() {
-    let c = Capillary::water(5e-12);
-    let r = 4.4e-3;
-    // At contact the bridge pulls 2π R γ cos θ (Willett et al. 2000, S = 0): 1.99 mN here.
-    let f0 = 2.0 * std::f64::consts::PI * r * 0.072;
-    assert!((c.force_n(r, 0.0) - f0).abs() < 1e-15);
-    assert_eq!(
-        c.force_n(r, -1e-5),
-        c.force_n(r, 0.0),
-        "overlap: the contact value"
-    );
-    // At Ŝ = 0.1 the denominator is 1 + 0.21 + 0.1 = 1.31.
-    let gap = 0.2 * (5e-12f64 / r).sqrt();
-    assert!((c.force_n(r, gap) - f0 / 1.31).abs() < 1e-12 * f0);
-    // Rupture at V^(1/3) = 17.1 µm for θ = 0.
-    let sc = c.rupture_gap_m();
-    assert!((sc - 5e-12f64.cbrt()).abs() < 1e-18);
-    assert!(c.force_n(r, 0.999 * sc) > 0.0);
-    assert_eq!(c.force_n(r, sc), 0.0);
+fn hamaker_force_at_contact_with_the_gap_and_at_the_cut() {
+    let v = VanDerWaals { hamaker_j: 5e-20 };
+    let r = 2.2e-3;
+    // At contact F = A R* / (6 D0²) = 5e-20 · 2.2e-3 / (6 · 1.6e-19) = 0.115 mN; overlapping
+    // surfaces hold the contact value.
+    let f0 = 5e-20 * r / (6.0 * CUTOFF_M * CUTOFF_M);
+    assert!((v.force_n(r, 0.0) - f0).abs() < 1e-12 * f0);
+    assert_eq!(v.force_n(r, -1e-6), v.force_n(r, 0.0));
+    // 1/D²: at 2 D0 a quarter, at 10 D0 (the cut) nothing.
+    assert!((v.force_n(r, 2.0 * CUTOFF_M) - 0.25 * f0).abs() < 1e-12 * f0);
+    assert!(v.force_n(r, 0.999 * VanDerWaals::RANGE_M) > 0.0099 * f0);
+    assert_eq!(v.force_n(r, VanDerWaals::RANGE_M), 0.0);
 }
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_chufa-capillary"))
+    Command::new(env!("CARGO_BIN_EXE_chufa-vdw"))
 }
 
 #[test]
 fn the_command_takes_the_plugin_parameter_and_diagnose_offers_it() {
     let out = bin().args(["rigs", "direct-shear"]).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("seed_seed.bridge_volume_nl"), "{text}");
+    assert!(text.contains("seed_seed.hamaker_zj"), "{text}");
     // A bad value names the plugin's range like any built-in parameter.
     let out = bin()
         .args([
             "run",
             "direct-shear",
             "--set",
-            "seed_seed.bridge_volume_nl=-1",
+            "seed_seed.hamaker_zj=-1",
         ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("bridge_volume_nl"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hamaker_zj"));
     // Diagnose considers it: a direct shear far above the model's strength.
-    let d = std::env::temp_dir().join(format!("chufa-capillary-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("chufa-vdw-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(
         d.join("m.csv"),
@@ -64,7 +57,7 @@ fn the_command_takes_the_plugin_parameter_and_diagnose_offers_it() {
             "--model",
             "m.toml",
             "--effects",
-            "capillary",
+            "van_der_waals",
             "--refine",
             "1",
             "--json",
@@ -83,5 +76,5 @@ fn the_command_takes_the_plugin_parameter_and_diagnose_offers_it() {
         .iter()
         .filter_map(|c| c["name"].as_str())
         .collect();
-    assert!(names.contains(&"capillary"), "{j:#}");
+    assert!(names.contains(&"van_der_waals"), "{j:#}");
 }
