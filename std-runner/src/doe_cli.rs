@@ -1650,6 +1650,62 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// The build of the running binary: a hash of its own bytes, so that any change to the code
+/// (a rebuild) tells cached results apart from the new ones.
+fn build_id() -> Result<&'static str, String> {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    if let Some(id) = ID.get() {
+        return Ok(id);
+    }
+    let exe = chufa_exe()?;
+    let bytes = std::fs::read(&exe).map_err(|e| format!("{}: {e}", exe.display()))?;
+    Ok(ID.get_or_init(|| format!("{:016x}", fnv1a64(&bytes))))
+}
+
+/// Make `store` this build's: results are keyed by the case's settings, so results another build
+/// of chufa wrote (other physics, other outputs) are moved to `results-BUILD` (kept, not deleted)
+/// and the cases rerun. The store's build is in `store/build`. With `dry_run` nothing moves;
+/// the answer says whether the results there count (false: another build's).
+fn claim_store(store: &Path, dry_run: bool) -> Result<bool, String> {
+    let id = build_id()?;
+    let stamp = store.join("build");
+    let results = store.join("results");
+    let old = std::fs::read_to_string(&stamp).ok();
+    let old = old.as_deref().map(str::trim);
+    if old == Some(id) {
+        return Ok(true);
+    }
+    let has_results = std::fs::read_dir(&results).is_ok_and(|mut d| d.next().is_some());
+    if dry_run {
+        if has_results {
+            eprintln!(
+                "note: {} holds results of another chufa build: a run would move them aside and rerun every case",
+                store.display()
+            );
+        }
+        return Ok(!has_results);
+    }
+    if has_results {
+        let name = format!("results-{}", old.unwrap_or("unknown"));
+        let mut aside = store.join(&name);
+        let mut k = 1;
+        while aside.exists() {
+            aside = store.join(format!("{name}.{k}"));
+            k += 1;
+        }
+        std::fs::rename(&results, &aside).map_err(|e| format!("{}: {e}", results.display()))?;
+        eprintln!(
+            "note: {} holds results of another chufa build; moved to {} and rerun with this one",
+            store.display(),
+            aside.display()
+        );
+    }
+    std::fs::create_dir_all(store).map_err(|e| format!("{}: {e}", store.display()))?;
+    crate::files::write_atomic(&stamp, format!("{id}\n").as_bytes())
+        .map_err(|e| format!("{}: {e}", stamp.display()))?;
+    Ok(true)
+}
+
 fn chufa_exe() -> Result<PathBuf, String> {
     std::env::current_exe()
         .map_err(|e| format!("cannot find the chufa binary to run the cases with: {e}"))
@@ -2119,12 +2175,13 @@ fn run_campaign(design: &Design, c: &CampaignArgs) -> Result<ExitCode, String> {
             });
         }
     }
+    let current = claim_store(store, c.dry_run)?;
     let cases_dir = store.join("cases");
     let results_dir = store.join("results");
     let done: BTreeSet<&str> = unique
         .iter()
         .map(|(h, _)| h.as_str())
-        .filter(|h| result_path(&results_dir, h).is_file())
+        .filter(|h| current && result_path(&results_dir, h).is_file())
         .collect();
     let pending: Vec<&str> = unique
         .iter()
@@ -2712,6 +2769,7 @@ pub fn run_cases(
     specs: &[CaseSpec],
     jobs: usize,
 ) -> Result<Vec<Option<Value>>, String> {
+    claim_store(store, false)?;
     let cases_dir = store.join("cases");
     let results_dir = store.join("results");
     for d in [&cases_dir, &results_dir] {

@@ -70,6 +70,38 @@ fn compare_finds_the_row_the_model_misses() {
     }
     assert!(d.join("plots/parity.svg").is_file());
     assert!(d.join("plots/residuals_drop_height_mm.svg").is_file());
+
+    // A store another build filled (here: its stamp changed and its results forged to e = 0.99)
+    // is not believed: its results are moved aside and the cases rerun with this build.
+    let store = d.join("store");
+    std::fs::write(store.join("build"), "0123456789abcdef\n").unwrap();
+    for f in std::fs::read_dir(store.join("results")).unwrap() {
+        let f = f.unwrap().path();
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+        v["outputs"]["restitution"] = serde_json::json!(0.99);
+        std::fs::write(&f, serde_json::to_vec(&v).unwrap()).unwrap();
+    }
+    let again = chufa()
+        .args(["compare"])
+        .arg(&meas)
+        .arg("--model")
+        .arg(&model)
+        .arg("--json")
+        .arg("--store")
+        .arg(&store)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("another chufa build"));
+    let k: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(
+        k["rows"], j["rows"],
+        "rerun, not read from the forged results"
+    );
+    assert!(
+        store.join("results-0123456789abcdef").is_dir(),
+        "kept aside"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

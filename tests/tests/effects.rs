@@ -172,8 +172,14 @@ fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_sl
     let v0 = 1.2 * vc;
     let want = (v0 * v0 - vc * vc).sqrt();
     let got = leave_wall(&bridge, v0).expect("the ball must leave");
-    assert!((got - want).abs() < 1e-3 * want, "left at {got}, closed form {want}");
-    assert!(leave_wall(&bridge, 0.9 * vc).is_none(), "a slower ball is held");
+    assert!(
+        (got - want).abs() < 1e-3 * want,
+        "left at {got}, closed form {want}"
+    );
+    assert!(
+        leave_wall(&bridge, 0.9 * vc).is_none(),
+        "a slower ball is held"
+    );
     // Without the bridge it leaves at v0 exactly (nothing acts at a positive gap).
     let off = leave_wall(&LiquidBridge::water(0.0, 0.0), v0).unwrap();
     assert_eq!(off, v0);

@@ -29,12 +29,7 @@ fn the_command_takes_the_plugin_parameter_and_diagnose_offers_it() {
     assert!(text.contains("seed_seed.hamaker_zj"), "{text}");
     // A bad value names the plugin's range like any built-in parameter.
     let out = bin()
-        .args([
-            "run",
-            "direct-shear",
-            "--set",
-            "seed_seed.hamaker_zj=-1",
-        ])
+        .args(["run", "direct-shear", "--set", "seed_seed.hamaker_zj=-1"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
