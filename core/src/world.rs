@@ -1179,7 +1179,6 @@ impl<'a> World<'a> {
         struct CrossTask<'t> {
             hi: u32,
             first: usize,
-            remake: bool,
             pairs: &'t mut [Pair],
             results: &'t mut [PairResult],
             active: &'t mut [bool],
@@ -1231,8 +1230,11 @@ impl<'a> World<'a> {
             range,
         );
 
-        // 1. Cross pairs (found anew when the lists are remade), into the results.
-        {
+        // 1. Cross pairs into the results. When the lists are remade each range finds its own
+        // anew and evaluates them; otherwise the cross pairs of all ranges are dealt out in equal
+        // shares (the last range has none of its own, so per-range tasks left a thread idle).
+        let mut cross_contacts = [0usize; MAX_TASKS];
+        if remake {
             let mut list: heapless::Vec<CrossTask<'_>, MAX_TASKS> = heapless::Vec::new();
             let mut pairs = &mut self.buf.pairs[..n_pairs];
             let mut results = &mut self.buf.pair_results[..n_pairs];
@@ -1251,48 +1253,111 @@ impl<'a> World<'a> {
                 let _ = list.push(CrossTask {
                     hi: bounds[t + 1],
                     first: firsts[t],
-                    remake,
                     pairs: p,
                     results: r,
                     active: a,
                     cross: c,
-                    cross_len: self.balance.cross_len[t],
+                    cross_len: 0,
                     stats: TaskStats::new(guard),
                 });
             }
             exec.for_each(&mut list, |t| {
-                if t.remake {
-                    let mut len = 0;
-                    for (k, p) in t.pairs.iter().enumerate() {
-                        if p.j >= t.hi {
-                            t.cross[len] = (t.first + k) as u32;
-                            len += 1;
-                        }
+                let mut len = 0;
+                for (k, p) in t.pairs.iter().enumerate() {
+                    if p.j >= t.hi {
+                        t.cross[len] = (t.first + k) as u32;
+                        len += 1;
                     }
-                    t.cross_len = len as u32;
                 }
-                for &c in &t.cross[..t.cross_len as usize] {
+                t.cross_len = len as u32;
+                for &c in &t.cross[..len] {
                     let k = c as usize - t.first;
-                    let p = &mut t.pairs[k];
-                    match eval_pair(&ctx, p) {
-                        Some(res) => {
-                            t.stats.record(
-                                c as usize,
-                                res.overlap,
-                                res.rmin,
-                                p.i,
-                                Partner::Sphere(p.j),
-                            );
-                            t.results[k] = res.result;
-                            t.active[k] = true;
-                        }
-                        None => t.active[k] = false,
-                    }
+                    t.active[k] =
+                        eval_cross(&ctx, &mut t.pairs[k], &mut t.results[k], c, &mut t.stats);
                 }
             });
             for (k, t) in list.iter().enumerate() {
                 let _ = stats.push(t.stats);
+                cross_contacts[k] = t.stats.contacts;
                 self.balance.cross_len[k] = t.cross_len;
+            }
+        } else {
+            struct ShareTask<'t> {
+                base: usize,
+                pairs: &'t mut [Pair],
+                results: &'t mut [PairResult],
+                active: &'t mut [bool],
+                /// (range, start, end) of each run of the share in `cross`.
+                runs: heapless::Vec<(usize, usize, usize), MAX_TASKS>,
+                contacts: [usize; MAX_TASKS],
+                stats: TaskStats,
+            }
+            let cross = &self.buf.cross[..n_pairs];
+            let lens = &self.balance.cross_len;
+            // The ranges' cross lists, one after another, cut into `ranges` shares of equal
+            // length; a share's pairs lie between its first entry's pair and the next share's.
+            let mut pre = [0usize; MAX_TASKS + 1];
+            for t in 0..ranges {
+                pre[t + 1] = pre[t] + lens[t] as usize;
+            }
+            let total = pre[ranges];
+            let per = total.div_ceil(ranges).max(1);
+            let entry = |g: usize| {
+                let t = (0..ranges).find(|&t| g < pre[t + 1]).unwrap_or(0);
+                cross[firsts[t] + g - pre[t]] as usize
+            };
+            let mut list: heapless::Vec<ShareTask<'_>, MAX_TASKS> = heapless::Vec::new();
+            let mut pairs = &mut self.buf.pairs[..n_pairs];
+            let mut results = &mut self.buf.pair_results[..n_pairs];
+            let mut active = &mut self.buf.pair_active[..n_pairs];
+            let mut base = 0usize;
+            let mut g0 = 0usize;
+            while g0 < total {
+                let g1 = (g0 + per).min(total);
+                let end = if g1 < total { entry(g1) } else { n_pairs };
+                let take = end - base;
+                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(take);
+                pairs = rest;
+                let (r, rest) = core::mem::take(&mut results).split_at_mut(take);
+                results = rest;
+                let (a, rest) = core::mem::take(&mut active).split_at_mut(take);
+                active = rest;
+                let mut runs = heapless::Vec::new();
+                for t in 0..ranges {
+                    let (a0, a1) = (g0.max(pre[t]), g1.min(pre[t + 1]));
+                    if a0 < a1 {
+                        let start = firsts[t] + a0 - pre[t];
+                        let _ = runs.push((t, start, start + a1 - a0));
+                    }
+                }
+                let _ = list.push(ShareTask {
+                    base,
+                    pairs: p,
+                    results: r,
+                    active: a,
+                    runs,
+                    contacts: [0; MAX_TASKS],
+                    stats: TaskStats::new(guard),
+                });
+                base = end;
+                g0 = g1;
+            }
+            exec.for_each(&mut list, |s| {
+                for &(t, a, b) in &s.runs {
+                    let before = s.stats.contacts;
+                    for &c in &cross[a..b] {
+                        let k = c as usize - s.base;
+                        s.active[k] =
+                            eval_cross(&ctx, &mut s.pairs[k], &mut s.results[k], c, &mut s.stats);
+                    }
+                    s.contacts[t] += s.stats.contacts - before;
+                }
+            });
+            for s in &list {
+                let _ = stats.push(s.stats);
+                for (t, c) in s.contacts[..ranges].iter().enumerate() {
+                    cross_contacts[t] += c;
+                }
             }
         }
         self.balance.cross_valid = true;
@@ -1363,7 +1428,7 @@ impl<'a> World<'a> {
             let _ = stats.push(t.stats);
             work[k] = Balance::work(
                 t.pairs.len() + t.wall_pairs.len(),
-                stats[k].contacts + t.stats.contacts + t.stats.wall_contacts,
+                cross_contacts[k] + t.stats.contacts + t.stats.wall_contacts,
                 t.aux.len(),
             );
         }
@@ -2055,6 +2120,25 @@ impl TaskStats {
                 self.first = Some((at, sphere, partner, frac));
             }
         }
+    }
+}
+
+/// Evaluate cross pair `c` (its list position) into its result slot; whether it is in contact.
+#[inline(always)]
+fn eval_cross<M: ContactModel>(
+    ctx: &PairContext<'_, M>,
+    p: &mut Pair,
+    slot: &mut PairResult,
+    c: u32,
+    stats: &mut TaskStats,
+) -> bool {
+    match eval_pair(ctx, p) {
+        Some(res) => {
+            stats.record(c as usize, res.overlap, res.rmin, p.i, Partner::Sphere(p.j));
+            *slot = res.result;
+            true
+        }
+        None => false,
     }
 }
 
