@@ -1233,7 +1233,6 @@ impl<'a> World<'a> {
         // 1. Cross pairs into the results. When the lists are remade each range finds its own
         // anew and evaluates them; otherwise the cross pairs of all ranges are dealt out in equal
         // shares (the last range has none of its own, so per-range tasks left a thread idle).
-        let mut cross_contacts = [0usize; MAX_TASKS];
         if remake {
             let mut list: heapless::Vec<CrossTask<'_>, MAX_TASKS> = heapless::Vec::new();
             let mut pairs = &mut self.buf.pairs[..n_pairs];
@@ -1278,7 +1277,6 @@ impl<'a> World<'a> {
             });
             for (k, t) in list.iter().enumerate() {
                 let _ = stats.push(t.stats);
-                cross_contacts[k] = t.stats.contacts;
                 self.balance.cross_len[k] = t.cross_len;
             }
         } else {
@@ -1287,15 +1285,15 @@ impl<'a> World<'a> {
                 pairs: &'t mut [Pair],
                 results: &'t mut [PairResult],
                 active: &'t mut [bool],
-                /// (range, start, end) of each run of the share in `cross`.
-                runs: heapless::Vec<(usize, usize, usize), MAX_TASKS>,
-                contacts: [usize; MAX_TASKS],
+                /// (start, end) of each run of the share in `cross`.
+                runs: heapless::Vec<(usize, usize), MAX_TASKS>,
                 stats: TaskStats,
             }
             let cross = &self.buf.cross[..n_pairs];
             let lens = &self.balance.cross_len;
-            // The ranges' cross lists, one after another, cut into `ranges` shares of equal
-            // length; a share's pairs lie between its first entry's pair and the next share's.
+            // The ranges' cross lists, one after another, cut into at most `ranges` shares of
+            // `per` entries (the last may be shorter); a share's pairs lie between its first
+            // entry's pair and the next share's.
             let mut pre = [0usize; MAX_TASKS + 1];
             for t in 0..ranges {
                 pre[t + 1] = pre[t] + lens[t] as usize;
@@ -1327,7 +1325,7 @@ impl<'a> World<'a> {
                     let (a0, a1) = (g0.max(pre[t]), g1.min(pre[t + 1]));
                     if a0 < a1 {
                         let start = firsts[t] + a0 - pre[t];
-                        let _ = runs.push((t, start, start + a1 - a0));
+                        let _ = runs.push((start, start + a1 - a0));
                     }
                 }
                 let _ = list.push(ShareTask {
@@ -1336,28 +1334,22 @@ impl<'a> World<'a> {
                     results: r,
                     active: a,
                     runs,
-                    contacts: [0; MAX_TASKS],
                     stats: TaskStats::new(guard),
                 });
                 base = end;
                 g0 = g1;
             }
             exec.for_each(&mut list, |s| {
-                for &(t, a, b) in &s.runs {
-                    let before = s.stats.contacts;
+                for &(a, b) in &s.runs {
                     for &c in &cross[a..b] {
                         let k = c as usize - s.base;
                         s.active[k] =
                             eval_cross(&ctx, &mut s.pairs[k], &mut s.results[k], c, &mut s.stats);
                     }
-                    s.contacts[t] += s.stats.contacts - before;
                 }
             });
             for s in &list {
                 let _ = stats.push(s.stats);
-                for (t, c) in s.contacts[..ranges].iter().enumerate() {
-                    cross_contacts[t] += c;
-                }
             }
         }
         self.balance.cross_valid = true;
@@ -1423,12 +1415,14 @@ impl<'a> World<'a> {
                 &mut t.stats,
             );
         });
+        // Phase 2's work per range; the cross contacts are not charged to their range, since
+        // between remakes phase 1 deals them out evenly.
         let mut work = [0.0; MAX_TASKS];
         for (k, t) in list.iter().enumerate() {
             let _ = stats.push(t.stats);
             work[k] = Balance::work(
                 t.pairs.len() + t.wall_pairs.len(),
-                cross_contacts[k] + t.stats.contacts + t.stats.wall_contacts,
+                t.stats.contacts + t.stats.wall_contacts,
                 t.aux.len(),
             );
         }

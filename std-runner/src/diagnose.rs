@@ -115,7 +115,7 @@ pub const EFFECTS: &[EffectDef] = &[
     },
     EffectDef {
         name: "liquid_bridge",
-        doc: "water bridges at every contact (capillary force, Willett et al. 2000), seed-seed and seed-wall tied, nL",
+        doc: "water bridges at every contact (capillary force, Willett et al. 2000; the volume sets the reach, the contact force 2 pi R gamma is fixed), seed-seed and seed-wall tied, nL",
         keys: &["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"],
         lo: 0.0,
         hi: 1000.0,

@@ -1663,9 +1663,10 @@ fn build_id() -> Result<&'static str, String> {
 }
 
 /// Make `store` this build's: results are keyed by the case's settings, so results another build
-/// of chufa wrote (other physics, other outputs) are moved to `results-BUILD` (kept, not deleted)
-/// and the cases rerun. The store's build is in `store/build`. With `dry_run` nothing moves;
-/// the answer says whether the results there count (false: another build's).
+/// of chufa wrote (other physics, other outputs) are moved to `results-BUILD` (kept, not deleted),
+/// with the CSVs gathered from them, and the cases rerun. The store's build is in `store/build`.
+/// With `dry_run` nothing moves; the answer says whether the results there count (false: another
+/// build's).
 fn claim_store(store: &Path, dry_run: bool) -> Result<bool, String> {
     let id = build_id()?;
     let stamp = store.join("build");
@@ -1686,14 +1687,30 @@ fn claim_store(store: &Path, dry_run: bool) -> Result<bool, String> {
         return Ok(!has_results);
     }
     if has_results {
-        let name = format!("results-{}", old.unwrap_or("unknown"));
+        // The old stamp names the folder only if it is a build id (16 hex digits).
+        let tag = old
+            .filter(|t| t.len() == 16 && t.bytes().all(|b| b.is_ascii_hexdigit()))
+            .unwrap_or("unknown");
+        let name = format!("results-{tag}");
         let mut aside = store.join(&name);
         let mut k = 1;
         while aside.exists() {
             aside = store.join(format!("{name}.{k}"));
             k += 1;
         }
-        std::fs::rename(&results, &aside).map_err(|e| format!("{}: {e}", results.display()))?;
+        match std::fs::rename(&results, &aside) {
+            Ok(()) => {}
+            // Another process of this build claimed the store first.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(format!("{}: {e}", results.display())),
+        }
+        for csv in ["results.csv", "replicates.csv"] {
+            let from = store.join(csv);
+            if from.is_file() {
+                std::fs::rename(&from, aside.join(csv))
+                    .map_err(|e| format!("{}: {e}", from.display()))?;
+            }
+        }
         eprintln!(
             "note: {} holds results of another chufa build; moved to {} and rerun with this one",
             store.display(),

@@ -114,6 +114,11 @@ fn liquid_bridge_sphere_rests_at_the_closed_form_overlap() {
     let bridge = LiquidBridge::water(0.0, v);
     let f0 = 4.0 * std::f64::consts::PI * R * bridge.surface_tension_n_m;
     assert_eq!(bridge.force_n(v, 2.0 * R, 0.0), f0);
+    // Willett's decay by hand: at Ŝ = 1 (a gap of 2 √(V/R)) the denominator is 1 + 2.1 + 10;
+    // rupture at V^(1/3) = 171 µm (θ = 0).
+    let gap = 2.0 * (v / (2.0 * R)).sqrt();
+    assert!((bridge.force_n(v, 2.0 * R, gap) - f0 / 13.1).abs() < 1e-12 * f0);
+    assert!((bridge.rupture_gap_m(v) - 1.7099759466766978e-4).abs() < 1e-15);
     let (e_star, mg) = e_star_and_weight();
     let want = (3.0 * (mg + f0) / (4.0 * e_star * R.sqrt())).powf(2.0 / 3.0);
     let overlap = resting_overlap(&(HertzMindlin, bridge));
@@ -137,7 +142,7 @@ fn leave_wall(bridge: &LiquidBridge, v0: f64) -> Option<f64> {
     w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
     let model = (HertzMindlin, *bridge);
     let sc = bridge.rupture_gap_m(bridge.wall_volume_m3);
-    for _ in 0..200_000 {
+    for _ in 0..2_000_000 {
         w.step(&model, &mut ()).unwrap();
         let b = w.bodies()[0];
         if b.position.z - R > 1.5 * sc {
@@ -155,7 +160,7 @@ fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_sl
     // The work to break the bridge is W = ∫₀^Sc F(s) ds (Simpson, 20 000 intervals: exact far
     // below the bound). A ball leaving at v0 above √(2W/m) keeps √(v0² − 2W/m); below, it comes
     // back. Bound 0.1 % on the final speed (measured 7e-5): the time step (1e-7 s) resolves the
-    // 17 µm range in over a thousand steps; what is left is the jump at rupture (F(Sc) = F0/1200).
+    // 171 µm range in some 180 000 steps; what is left is the jump at rupture (F(Sc) = F0/125).
     let v = 5e-12;
     let bridge = LiquidBridge::water(0.0, v);
     let sc = bridge.rupture_gap_m(v);

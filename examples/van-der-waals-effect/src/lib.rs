@@ -6,9 +6,10 @@
 //! F = A R* / (6 D²),  D = max(gap, D₀),
 //!
 //! with A the Hamaker constant and D the surface separation, held at the cut-off D₀ = 0.4 nm
-//! once the surfaces touch (Israelachvili, *Intermolecular and Surface Forces*, 3rd ed., §13.6:
-//! the "universal" contact separation; Seville, Willett & Knight 2000 use the same). The force
-//! acts up to D = 10 D₀, where it has fallen to 1 % of its contact value, and is cut there.
+//! once the surfaces touch (the usual choice for rough particles in the powder literature, e.g.
+//! Seville, Willett & Knight 2000; Israelachvili's "universal" separation for smooth contacts is
+//! 0.165 nm). The force acts up to D = 10 D₀, where it has fallen to 1 % of its contact value,
+//! and is cut there. Seed–seed contacts only, as the key says.
 //!
 //! This crate edits nothing in chufa: [`VanDerWaals`] is a [`chufa_core::ContactModel`] (its
 //! [`chufa_core::Capabilities::range`] tells the core to list pairs 4 nm apart) and
@@ -58,11 +59,13 @@ impl ContactModel for VanDerWaals {
     }
 
     fn force(&self, g: &ContactGeometry, _: &PairParams, _: &mut History, out: &mut ContactForce) {
-        out.normal -= self.force_n(g.eff_radius, -g.overlap);
+        if !g.wall {
+            out.normal -= self.force_n(g.eff_radius, -g.overlap);
+        }
     }
 }
 
-/// The plugin: parameter `seed_seed.hamaker_zj` (zeptojoules, 1e-21 J), every contact.
+/// The plugin: parameter `seed_seed.hamaker_zj` (zeptojoules, 1e-21 J), seed–seed contacts.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct VanDerWaalsEffect;
 

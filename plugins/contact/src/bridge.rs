@@ -13,9 +13,12 @@
 //! hysteresis: real bridges form only at contact), every contact holds the same volume, and the
 //! bridge carries no viscous force. The force is the same at every overlap (it acts around the
 //! contact, not through it), so like [`crate::ConstantAdhesion`] it shifts the normal load of a
-//! contact by a constant: in a shear test an intercept.
+//! contact by a constant: in a shear test an intercept. At contact the force does not depend on
+//! the volume (2πRγ cos θ for any V > 0); the volume sets how far the bridge reaches and how
+//! fast the force decays with the gap, so a fit of V (`chufa diagnose`'s `liquid_bridge`) answers
+//! "how far do the bridges reach", and any V > 0 switches the contact force fully on.
 //!
-//! The size of it, for the paper's seeds: water (γ = 0.072 N/m, θ = 0) between two 8.9 mm
+//! The size of it, for the paper's seeds: water (γ = 0.0728 N/m, θ = 0) between two 8.9 mm
 //! seeds pulls 2 mN at contact, against contact forces of some newtons at 50–200 kPa. The
 //! paper's 28–36 % moisture is water inside the tubers, not on their skins; a diagnosis, not
 //! this documentation, decides whether bridges matter for a data set.

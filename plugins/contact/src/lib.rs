@@ -221,8 +221,10 @@ impl ContactModel for Epsd {
 /// EPSD rolling resistance ([`Epsd`]) with its own rolling friction, beside whatever rolling model
 /// the pair table's μr drives: the way a run switches EPSD on as an effect (`seed_seed.
 /// epsd_rolling_friction`) without changing the paper's constant torque. With the table's μr
-/// at 0 it is EPSD *instead of* the constant torque; with both set the two moments add (their
-/// limits add too: (μr + μr,EPSD) R* |Fn| while rolling).
+/// at 0 it is EPSD *instead of* the constant torque; with both set the two moments add (so do
+/// their limits while rolling: μr r_i |Fn| for the constant torque, whose lever is the body's,
+/// plus μr,EPSD R* |Fn| for the spring). The spring lives in [`History::rolling`], so it must not
+/// be combined with a table whose rolling model is [`Epsd`] too ([`PerPairRolling`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct EpsdRolling {
     /// μr of the EPSD spring on particle–particle contacts (0: off).
