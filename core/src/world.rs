@@ -1053,14 +1053,11 @@ impl<'a> World<'a> {
         let mut aux = &mut self.buf.aux[..self.n_spheres];
         let mut first = 0usize;
         for &take in &chunks {
-            let (b, rest) = core::mem::take(&mut bodies).split_at_mut(take);
-            bodies = rest;
+            let b = take_front(&mut bodies, take);
             let last = &b[take - 1];
             let n_sph = (last.first_sphere + last.sphere_count) as usize - first;
-            let (s, srest) = core::mem::take(&mut spheres).split_at_mut(n_sph);
-            spheres = srest;
-            let (a, arest) = core::mem::take(&mut aux).split_at_mut(n_sph);
-            aux = arest;
+            let s = take_front(&mut spheres, n_sph);
+            let a = take_front(&mut aux, n_sph);
             let _ = list.push(Task {
                 bodies: b,
                 spheres: s,
@@ -1110,8 +1107,7 @@ impl<'a> World<'a> {
         let mut bodies = &mut self.buf.bodies[..self.n_bodies];
         let mut first = 0u32;
         for &take in &chunks {
-            let (b, rest) = core::mem::take(&mut bodies).split_at_mut(take);
-            bodies = rest;
+            let b = take_front(&mut bodies, take);
             let _ = list.push(Task {
                 bodies: b,
                 first,
@@ -1241,14 +1237,10 @@ impl<'a> World<'a> {
             let mut cross = &mut self.buf.cross[..n_pairs];
             for t in 0..ranges {
                 let take = firsts[t + 1] - firsts[t];
-                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(take);
-                pairs = rest;
-                let (r, rest) = core::mem::take(&mut results).split_at_mut(take);
-                results = rest;
-                let (a, rest) = core::mem::take(&mut active).split_at_mut(take);
-                active = rest;
-                let (c, rest) = core::mem::take(&mut cross).split_at_mut(take);
-                cross = rest;
+                let p = take_front(&mut pairs, take);
+                let r = take_front(&mut results, take);
+                let a = take_front(&mut active, take);
+                let c = take_front(&mut cross, take);
                 let _ = list.push(CrossTask {
                     hi: bounds[t + 1],
                     first: firsts[t],
@@ -1314,12 +1306,9 @@ impl<'a> World<'a> {
                 let g1 = (g0 + per).min(total);
                 let end = if g1 < total { entry(g1) } else { n_pairs };
                 let take = end - base;
-                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(take);
-                pairs = rest;
-                let (r, rest) = core::mem::take(&mut results).split_at_mut(take);
-                results = rest;
-                let (a, rest) = core::mem::take(&mut active).split_at_mut(take);
-                active = rest;
+                let p = take_front(&mut pairs, take);
+                let r = take_front(&mut results, take);
+                let a = take_front(&mut active, take);
                 let mut runs = heapless::Vec::new();
                 for t in 0..ranges {
                     let (a0, a1) = (g0.max(pre[t]), g1.min(pre[t + 1]));
@@ -1366,14 +1355,10 @@ impl<'a> World<'a> {
             let mut wall_pairs = &mut self.buf.wall_pairs[..n_wall_pairs];
             for t in 0..ranges {
                 let (lo, hi) = (bounds[t] as usize, bounds[t + 1] as usize);
-                let (a, rest) = core::mem::take(&mut aux).split_at_mut(hi - lo);
-                aux = rest;
+                let a = take_front(&mut aux, hi - lo);
                 let (first_wall, walls_end) = (wall_firsts[t], wall_firsts[t + 1]);
-                let (p, rest) = core::mem::take(&mut pairs).split_at_mut(firsts[t + 1] - firsts[t]);
-                pairs = rest;
-                let (wp, rest) =
-                    core::mem::take(&mut wall_pairs).split_at_mut(walls_end - first_wall);
-                wall_pairs = rest;
+                let p = take_front(&mut pairs, firsts[t + 1] - firsts[t]);
+                let wp = take_front(&mut wall_pairs, walls_end - first_wall);
                 let _ = list.push(OwnTask {
                     index: t,
                     lo: lo as u32,
@@ -1933,8 +1918,7 @@ fn per_sphere_lists<E: Executor, T: Send>(
     let mut list: heapless::Vec<Search<'_>, MAX_TASKS> = heapless::Vec::new();
     let mut rest = &mut scratch[..share * ranges];
     for t in 0..ranges {
-        let (seg, r) = core::mem::take(&mut rest).split_at_mut(share);
-        rest = r;
+        let seg = take_front(&mut rest, share);
         let _ = list.push(Search {
             lo: n * t / ranges,
             hi: n * (t + 1) / ranges,
@@ -1985,10 +1969,8 @@ fn per_sphere_lists<E: Executor, T: Send>(
     let mut start = 0;
     for t in &list {
         let count = t.used - (t.hi - t.lo);
-        let (a, r) = core::mem::take(&mut aux_rest).split_at_mut(t.hi - t.lo);
-        aux_rest = r;
-        let (o, r) = core::mem::take(&mut out_rest).split_at_mut(count);
-        out_rest = r;
+        let a = take_front(&mut aux_rest, t.hi - t.lo);
+        let o = take_front(&mut out_rest, count);
         let _ = writes.push(Write {
             lo: t.lo,
             start,
@@ -2115,6 +2097,15 @@ impl TaskStats {
             }
         }
     }
+}
+
+/// The first `n` elements of `*s`, leaving the rest in `*s`: splits a buffer into disjoint
+/// tasks front to back.
+#[inline(always)]
+fn take_front<'t, T>(s: &mut &'t mut [T], n: usize) -> &'t mut [T] {
+    let (head, rest) = core::mem::take(s).split_at_mut(n);
+    *s = rest;
+    head
 }
 
 /// Evaluate cross pair `c` (its list position) into its result slot; whether it is in contact.
