@@ -82,6 +82,15 @@ pub struct ContactGeometry {
     pub wall: bool,
 }
 
+impl ContactGeometry {
+    /// `wall` for a particle–wall contact, `particle` for a particle–particle one: how effects
+    /// with one parameter per contact kind pick theirs.
+    #[inline(always)]
+    pub fn per_kind(&self, particle: f64, wall: f64) -> f64 {
+        if self.wall { wall } else { particle }
+    }
+}
+
 impl Default for ContactGeometry {
     fn default() -> Self {
         ContactGeometry {

@@ -872,7 +872,7 @@ impl<'a> World<'a> {
         wall_pairs: impl Iterator<Item = (u32, u16, History)>,
         range: f64,
     ) -> Result<(), StepError> {
-        self.rebuild(range)?;
+        self.rebuild(range, &(), false)?;
         let n = self.n_spheres as u32;
         let bad = StepError::Capacity {
             what: "checkpoint history (sphere index beyond the world)",
@@ -977,7 +977,7 @@ impl<'a> World<'a> {
             || range != self.built_range
             || libm::sqrt(max_disp2) + wall_moved >= half_skin
         {
-            self.rebuild_on(range, exec, parallel)?;
+            self.rebuild(range, exec, parallel)?;
         }
         self.time += dt;
         self.steps += 1;
@@ -1459,14 +1459,10 @@ impl<'a> World<'a> {
         }
     }
 
-    /// Rebuild the pair lists; on a capacity error leave empty, consistent lists (histories are
-    /// lost) so that the world can be inspected or stepped again after a larger buffer is lent.
-    fn rebuild(&mut self, range: f64) -> Result<(), StepError> {
-        self.rebuild_on(range, &(), false)
-    }
-
-    /// [`Self::rebuild`], searching partners on `exec` when `parallel`.
-    fn rebuild_on<E: Executor>(
+    /// Rebuild the pair lists, searching partners on `exec` when `parallel`; on a capacity error
+    /// leave empty, consistent lists (histories are lost) so that the world can be inspected or
+    /// stepped again after a larger buffer is lent.
+    fn rebuild<E: Executor>(
         &mut self,
         range: f64,
         exec: &E,

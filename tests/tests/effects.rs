@@ -1,32 +1,48 @@
 //! Effect plugins against closed forms.
 
+use chufa::HeapStorage;
 use chufa_contact::{
     ConstantAdhesion, ConstantTorque, Epsd, EpsdRolling, HertzMindlin, LinearCohesion, LiquidBridge,
 };
 use chufa_core::glam::DVec3;
-use chufa_core::{BodyDesc, Clump, ContactModel, Wall};
+use chufa_core::{BodyDesc, Clump, ContactModel, MaterialTable, Wall, World};
 use chufa_tests::{one_material, storage, world};
 
 const R: f64 = 0.004;
 const RHO: f64 = 1340.0;
 const G: f64 = 9.81;
 
+/// A seed-material ball of radius R with its centre at height `z`, moving at `v` and spinning
+/// at `omega`, above the plane z = 0, with gravity `g` down.
+fn ball_on_plane<'s>(
+    s: &'s mut HeapStorage,
+    table: MaterialTable,
+    dt: f64,
+    g: f64,
+    z: f64,
+    v: DVec3,
+    omega: DVec3,
+) -> World<'s> {
+    let ball: Clump = Clump::sphere(R, RHO, 0);
+    let mut w = world(s, table, dt, 0.05);
+    let mut cfg = *w.config();
+    cfg.gravity = DVec3::new(0.0, 0.0, -g);
+    w.set_config(cfg).unwrap();
+    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let mut d = BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, z));
+    d.velocity = v;
+    d.angular_velocity = omega;
+    w.add_body(d, &ball.spheres).unwrap();
+    w
+}
+
 /// Let a seed-material ball settle on a plane of the same material under gravity with `model`;
 /// its overlap at rest, m. The dashpot (e = 0.5) damps the residual motion to below 1e-6 of the
 /// overlap within the 0.2 s.
 fn resting_overlap<M: ContactModel>(model: &M) -> f64 {
-    let ball: Clump = Clump::sphere(R, RHO, 0);
     let mut s = storage(1, 1);
-    let mut w = world(&mut s, one_material(0.5, 0.5, 0.0), 2e-6, 0.05);
-    let mut cfg = *w.config();
-    cfg.gravity = DVec3::new(0.0, 0.0, -G);
-    w.set_config(cfg).unwrap();
-    w.add_body(
-        BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, R)),
-        &ball.spheres,
-    )
-    .unwrap();
-    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let table = one_material(0.5, 0.5, 0.0);
+    let mut w = ball_on_plane(&mut s, table, 2e-6, G, R, DVec3::ZERO, DVec3::ZERO);
     for _ in 0..100_000 {
         w.step(model, &mut ()).unwrap();
     }
@@ -133,13 +149,10 @@ fn liquid_bridge_sphere_rests_at_the_closed_form_overlap() {
 /// A ball leaving a wall it touches at `v0` (no gravity, so only the bridge acts: Hertz does not
 /// at positive gaps); its speed once the gap has passed rupture, or None if it came back.
 fn leave_wall(bridge: &LiquidBridge, v0: f64) -> Option<f64> {
-    let ball: Clump = Clump::sphere(R, RHO, 0);
     let mut s = storage(1, 1);
-    let mut w = world(&mut s, one_material(0.5, 0.5, 0.0), 1e-7, 0.05);
-    let mut d = BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, R));
-    d.velocity = DVec3::new(0.0, 0.0, v0);
-    w.add_body(d, &ball.spheres).unwrap();
-    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
+    let table = one_material(0.5, 0.5, 0.0);
+    let up = DVec3::new(0.0, 0.0, v0);
+    let mut w = ball_on_plane(&mut s, table, 1e-7, 0.0, R, up, DVec3::ZERO);
     let model = (HertzMindlin, *bridge);
     let sc = bridge.rupture_gap_m(bridge.wall_volume_m3);
     for _ in 0..2_000_000 {
@@ -193,17 +206,10 @@ fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_sl
 /// A ball rolling on a plane at 0.2 m/s for 0.1 s under `model` with the table's rolling
 /// friction `mu_r`; its final velocity and spin.
 fn roll<M: ContactModel>(mu_r: f64, model: &M) -> (DVec3, DVec3) {
-    let ball: Clump = Clump::sphere(R, RHO, 0);
     let mut s = storage(1, 1);
-    let mut w = world(&mut s, one_material(0.3, 0.5, mu_r), 5e-6, 0.05);
-    let mut cfg = *w.config();
-    cfg.gravity = DVec3::new(0.0, 0.0, -G);
-    w.set_config(cfg).unwrap();
-    w.add_wall(Wall::plane(DVec3::ZERO, DVec3::Z, 0)).unwrap();
-    let mut d = BodyDesc::at_rest(ball.view(), DVec3::new(0.0, 0.0, R - 1e-7));
-    d.velocity = DVec3::new(0.2, 0.0, 0.0);
-    d.angular_velocity = DVec3::new(0.0, 0.2 / R, 0.0);
-    w.add_body(d, &ball.spheres).unwrap();
+    let table = one_material(0.3, 0.5, mu_r);
+    let (v, omega) = (DVec3::new(0.2, 0.0, 0.0), DVec3::new(0.0, 0.2 / R, 0.0));
+    let mut w = ball_on_plane(&mut s, table, 5e-6, G, R - 1e-7, v, omega);
     for _ in 0..20_000 {
         w.step(model, &mut ()).unwrap();
     }

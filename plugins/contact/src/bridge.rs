@@ -88,11 +88,7 @@ impl ContactModel for LiquidBridge {
 
     #[inline(always)]
     fn force(&self, g: &ContactGeometry, _: &PairParams, _: &mut History, out: &mut ContactForce) {
-        let v = if g.wall {
-            self.wall_volume_m3
-        } else {
-            self.particle_volume_m3
-        };
+        let v = g.per_kind(self.particle_volume_m3, self.wall_volume_m3);
         if v == 0.0 {
             return;
         }

@@ -43,11 +43,7 @@ impl ContactModel for LinearCohesion {
         _h: &mut History,
         out: &mut ContactForce,
     ) {
-        let k = if g.wall {
-            self.wall_j_m3
-        } else {
-            self.particle_j_m3
-        };
+        let k = g.per_kind(self.particle_j_m3, self.wall_j_m3);
         if k == 0.0 || g.overlap <= 0.0 {
             return;
         }
@@ -88,11 +84,7 @@ impl ContactModel for ConstantAdhesion {
         _h: &mut History,
         out: &mut ContactForce,
     ) {
-        let gamma = if g.wall {
-            self.wall_j_m2
-        } else {
-            self.particle_j_m2
-        };
+        let gamma = g.per_kind(self.particle_j_m2, self.wall_j_m2);
         if gamma == 0.0 || g.overlap <= 0.0 {
             return;
         }

@@ -242,11 +242,7 @@ impl ContactModel for EpsdRolling {
 
     #[inline(always)]
     fn force(&self, g: &ContactGeometry, p: &PairParams, h: &mut History, out: &mut ContactForce) {
-        let mu = if g.wall {
-            self.wall_friction
-        } else {
-            self.particle_friction
-        };
+        let mu = g.per_kind(self.particle_friction, self.wall_friction);
         // Off: the history's rolling slot stays the table's rolling model's.
         if mu == 0.0 {
             return;
