@@ -170,7 +170,8 @@ struct RunArgs {
     spheres: Option<usize>,
     /// Time step and rates: `paper` (5e-7 s and the paper's speeds and durations) or `fast`
     /// (a fraction of the smallest sphere's Rayleigh step: 0.05 free fall and pendulum, 0.1
-    /// incline, 0.3 bulk rigs; quasi-static rates raised to an inertial number of 5e-4).
+    /// incline, 0.3 bulk rigs; quasi-static rates raised to an inertial number of 5e-4; direct
+    /// shear's shear step bounded by the rolling creep, see `chufa rigs direct-shear`).
     #[arg(long, value_enum, default_value_t = ProfileArg::Fast)]
     profile: ProfileArg,
     /// Random seed (the seed's release orientation for multi-sphere models).
@@ -685,7 +686,14 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         kind: number(0.0, true, f64::INFINITY, false),
         doc: "mass of seeds poured in (auto: 45 % of the box volume in solid seed)",
     },
-    BULK_DT,
+    Spec {
+        key: "max_rolling_creep",
+        unit: "1",
+        default: "1",
+        kind: number(0.0, true, f64::INFINITY, false),
+        doc: "fast profile: the rolling creep number the shear step may reach where the paper profile's is lower (output rolling_creep_number)",
+    },
+    DIRECT_SHEAR_DT,
 ];
 
 /// The scraper of the open-box rigs.
@@ -704,6 +712,12 @@ const BULK_DT: Spec = Spec {
     default: "auto",
     kind: number(0.0, true, 1e-3, false),
     doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
+};
+
+/// Direct shear's time step: the fast profile also bounds the shear phase's.
+const DIRECT_SHEAR_DT: Spec = Spec {
+    doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step, shearing at most the step of rolling creep number 1 or of the paper profile's creep; a value given is used throughout)",
+    ..BULK_DT
 };
 
 /// The piling test's own parameters.
@@ -903,7 +917,7 @@ impl AnyRig {
             AnyRig::FreeFall(r) => r.dt = dt,
             AnyRig::Pendulum(r) => r.dt = dt,
             AnyRig::Incline(r) => r.dt = dt,
-            AnyRig::DirectShear(r) => r.dt = dt,
+            AnyRig::DirectShear(r) => r.set_dt(dt),
             AnyRig::Pile(r) => r.open_box.dt = dt,
             AnyRig::BulkDensity(r) => r.open_box.dt = dt,
             AnyRig::SeedMeter(r) => r.dt = dt,
@@ -1517,6 +1531,11 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         )));
     }
     rig.set_dt(dt);
+    if let (AnyRig::DirectShear(ds), ProfileArg::Fast, None) = (&mut rig, req.profile, n("dt_s")) {
+        ds.limit_shear_dt_by_rolling_creep(
+            n("max_rolling_creep").unwrap_or(chufa_rigs::MAX_ROLLING_CREEP),
+        );
+    }
     Ok((rig, d_eq))
 }
 
@@ -1816,8 +1835,18 @@ fn drive(
         };
         crate::outln!("{}: {} seed ({model})", ff.name(), variety.name());
         for o in ff.outputs() {
-            let unit = if o.unit == "1" { "" } else { o.unit };
-            crate::outln!("  {} = {:.4} {unit}", o.key, get(o.key));
+            let unit = if o.unit == "1" {
+                String::new()
+            } else {
+                format!(" {}", o.unit)
+            };
+            let v = get(o.key);
+            let v = if v != 0.0 && v.abs() < 1e-3 {
+                format!("{v:.3e}")
+            } else {
+                format!("{v:.4}")
+            };
+            crate::outln!("  {} = {v}{unit}", o.key);
         }
         if input_value.is_nan() {
             crate::outln!("  {input_key}: {input_source}");
@@ -1834,8 +1863,14 @@ fn drive(
                 input_value
             );
         }
+        let shear_dt = match &ff {
+            AnyRig::DirectShear(ds) if ds.shear_dt() != ds.dt => {
+                format!(", shearing at {:.2e} s", ds.shear_dt())
+            }
+            _ => String::new(),
+        };
         crate::outln!(
-            "  {} steps of {:.2e} s in {:.3} s wall time",
+            "  {} steps of {:.2e} s{shear_dt} in {:.3} s wall time",
             out.steps,
             ff.dt(),
             out.wall_time_s

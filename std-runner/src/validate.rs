@@ -284,6 +284,8 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let mut table = String::new();
     // Of the main path: largest overlaps, loaded heights and masses, for the explanation.
     let (mut overlaps, mut heights, mut masses) = (Vec::new(), Vec::new(), Vec::new());
+    // Rolling creep numbers of the shear (README, "Rolling creep"), per series.
+    let mut creep: Vec<Vec<f64>> = Vec::new();
     let clump_label = format!(
         "{}-sphere seeds, PMMA box, μ 0.4 (Table 7 0-level)",
         c.spheres
@@ -317,6 +319,12 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
             }
         }
         let results = c.run(&specs)?;
+        creep.push(
+            results
+                .iter()
+                .filter_map(|r| output(r, "rolling_creep_number"))
+                .collect(),
+        );
         if curves.is_empty() {
             for r in &results {
                 overlaps.extend(output(r, "max_overlap_pct"));
@@ -382,7 +390,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let mut why = String::new();
     let _ = writeln!(
         why,
-        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, are far closer to EDEM ({:.1} and {:.1} kPa against 50.7 and 122.9). The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass (not given by the paper; here {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded) is the third unknown. **Caveat:** every run here uses the fast profile, and section 5 shows that for direct shear it is not yet accurate (equivalent spheres at CI size read 40 % low against the paper profile); until the profile is fixed, the sphere control's closeness to EDEM is not evidence, and the interlocking explanation rests on the 9-sphere runs' weak response to μs and to the box friction.\n",
+        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, give {:.1} and {:.1} kPa against EDEM's 50.7 and 122.9. The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass (not given by the paper; here {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded) is the third unknown. **Time step:** the runs shear at rolling creep numbers {:.2}–{:.2} ({}-sphere seeds) and {:.2}–{:.2} (spheres), at or below the paper profile's 2.0 at 200 kPa (README, \"Rolling creep\"; section 5 checks the fast profile against the paper's). 9-sphere seeds still gain strength at smaller steps, so their numbers carry a time-step error that EDEM, at the paper's step, shares.\n",
         TABLE10[4].1 / TABLE10[0].1,
         c.spheres,
         rise(0),
@@ -397,6 +405,11 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         hi(&masses),
         lo(&heights),
         hi(&heights),
+        lo(&creep[0]),
+        hi(&creep[0]),
+        c.spheres,
+        lo(&creep[2]),
+        hi(&creep[2]),
     );
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(
@@ -571,7 +584,7 @@ fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
 
 fn profiles_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     md.push_str("## 5. Fast against paper profile, bulk rigs at CI size\n\n");
-    md.push_str("Equivalent spheres of Jinong 1 in smaller boxes (direct shear at 100 kPa sheared 8 mm, a 60 mm pile, a 50 × 50 × 45 mm bulk density box), each run with the fast profile (0.3 of the Rayleigh step, quasi-static rates raised to an inertial number of 5e-4, phases ended by the kinetic-energy criterion) and with the paper's (5e-7 s, 0.002 m/s, loading at 2 s and shearing from 2.5 s), the same seeds for both. The issue asks agreement within 5 %; the last column says whether the difference is also inside the pour-to-pour noise (|difference| below twice its standard error).\n\n");
+    md.push_str("Equivalent spheres of Jinong 1 in smaller boxes (direct shear at 100 kPa sheared 8 mm, a 60 mm pile, a 50 × 50 × 45 mm bulk density box), each run with the fast profile (0.3 of the Rayleigh step, the shear step bounded by the rolling creep as the README's \"Rolling creep\" says, quasi-static rates raised to an inertial number of 5e-4, phases ended by the kinetic-energy criterion) and with the paper's (5e-7 s, 0.002 m/s, loading at 2 s and shearing from 2.5 s), the same seeds for both. The issue asks agreement within 5 %; the last column says whether the difference is also inside the pour-to-pour noise (|difference| below twice its standard error).\n\n");
     md.push_str("| rig | output | fast (mean ± sd) | paper (mean ± sd) | difference | inside the noise |\n| --- | --- | --- | --- | --- | --- |\n");
     let rigs: [(&str, Vec<String>, &[&str]); 3] = [
         (

@@ -62,6 +62,7 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
     )
     .unwrap();
     rig.shear_speed_m_s = rig.speed_for_inertial_number(5e-4).max(0.002);
+    rig.limit_shear_dt_by_rolling_creep(chufa_rigs::MAX_ROLLING_CREEP);
     let one = Threads::new(1).unwrap();
     let mut escaped = 0;
     let out = execute(&mut rig, &PaperModel::default(), &one, |w, r| {
@@ -149,13 +150,22 @@ fn shear_strength_rises_with_normal_stress_and_the_servo_holds_it() {
 
 #[test]
 fn shear_strength_rises_with_seed_seed_friction() {
-    let smooth = shear(0.15, 100.0, 2);
-    let rough = shear(0.55, 100.0, 2);
+    // Four pours each: one pour's peak scatters by 10-15 % (measured, equivalent spheres at
+    // 100 kPa), so the mean of four by about 6 % and the ratio of two means by about 9 %.
+    // Measured at these seeds: 0.15 -> 53.9 kPa, 0.55 -> 71.9 kPa, a ratio of 1.33 (EDEM's
+    // Table 10 rises 2.42x over the same range with 9-sphere seeds at 200 kPa). Friction that did nothing would give
+    // 1.00 ± 0.09; 1.15 lies two of its deviations below the measured rise.
+    let mean = |mu: f64| {
+        (1..=4)
+            .map(|s| shear(mu, 100.0, s).max_shear_kpa)
+            .sum::<f64>()
+            / 4.0
+    };
+    let (smooth, rough) = (mean(0.15), mean(0.55));
+    eprintln!("mean peak: mu_s 0.15 {smooth:.1} kPa, 0.55 {rough:.1} kPa");
     assert!(
-        rough.max_shear_kpa > 1.2 * smooth.max_shear_kpa,
-        "τ(μs 0.55) = {}, τ(μs 0.15) = {}",
-        rough.max_shear_kpa,
-        smooth.max_shear_kpa
+        rough > 1.15 * smooth,
+        "mean τ(μs 0.55) = {rough}, mean τ(μs 0.15) = {smooth}"
     );
 }
 

@@ -234,3 +234,68 @@ fn epsd_rolling_effect_is_the_epsd_model_at_its_own_friction() {
     let c = roll(0.0, &(HertzMindlin, EpsdRolling::default()));
     assert!(c.0.x > 0.199, "{:?}", c.0);
 }
+
+/// A constant couple on every body (added after the contact forces).
+struct Couple(DVec3);
+
+impl chufa_core::Hooks for Couple {
+    fn after_forces(&mut self, ctx: &mut chufa_core::HookContext<'_>) {
+        for b in ctx.bodies.iter_mut() {
+            b.torque += self.0;
+        }
+    }
+}
+
+/// A ball resting on a frictionless plane (μs = 0: no tangential force, only the rolling couple
+/// acts on its spin) under a couple T about y; its spin after `steps`, rad/s, and I.
+fn spin_under_couple(t: f64, dt: f64, steps: usize) -> (f64, f64) {
+    let (e_star, mg) = e_star_and_weight();
+    let rest = (3.0 * mg / (4.0 * e_star * R.sqrt())).powf(2.0 / 3.0);
+    let mut s = storage(1, 1);
+    let mut w = ball_on_plane(
+        &mut s,
+        one_material(0.5, 0.0, 0.1),
+        dt,
+        G,
+        R - rest,
+        DVec3::ZERO,
+        DVec3::ZERO,
+    );
+    let model = (HertzMindlin, ConstantTorque);
+    let mut hook = Couple(DVec3::new(0.0, t, 0.0));
+    for _ in 0..steps {
+        w.step(&model, &mut hook).unwrap();
+    }
+    let b = &w.bodies()[0];
+    (b.angular_velocity.y, 0.4 * b.mass * R * R)
+}
+
+#[test]
+fn capped_constant_torque_creeps_at_t_dt_over_i_under_a_held_couple() {
+    // The fault behind direct shear's rolling creep number: the stop cap (couple at most
+    // I|ω|/dt) lets a couple T below the limit μr R m g turn the ball steadily at the fixed
+    // point ω = T dt / I of the kick–drift–kick step (both half-kicks balance there), instead of
+    // holding it. Exact at the fixed point; the bound 1e-6 leaves room for the settling
+    // transient of the Hertz contact (the ball starts at its Hertz resting overlap).
+    let (_, mg) = e_star_and_weight();
+    let limit = 0.1 * R * mg;
+    let t = 0.5 * limit;
+    for dt in [1e-6, 4e-6] {
+        let (omega, inertia) = spin_under_couple(t, dt, 20_000);
+        let want = t * dt / inertia;
+        assert!(
+            (omega / want - 1.0).abs() < 1e-6,
+            "dt {dt}: ω = {omega}, T dt / I = {want}"
+        );
+    }
+    // Above the limit the couple wins: ω̇ = (T − μr R Fn)/I, Fn = m g at rest (the weight; the
+    // normal force rattles by far less than 1e-3 of it once settled).
+    let (dt, steps) = (1e-6, 20_000);
+    let t = 2.0 * limit;
+    let (omega, inertia) = spin_under_couple(t, dt, steps);
+    let want = (t - limit) / inertia * dt * steps as f64;
+    assert!(
+        (omega / want - 1.0).abs() < 1e-3,
+        "ω = {omega}, want {want}"
+    );
+}

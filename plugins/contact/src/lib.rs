@@ -98,11 +98,14 @@ impl ContactModel for HertzMindlin {
 /// contact: a body with n contacts can still receive up to n times it, so a resting body in a
 /// packing may reverse its spin by a tiny amount (bounded by (n − 1) |ω| per step) before stopping.
 ///
-/// Known fault of the cap: under a torque T that rolling resistance should hold (T < Σ μr |Fn| R),
-/// the body turns steadily at ω = T dt / (n I), where the per-contact cap equals T / n. This creep
-/// is proportional to the time step and accumulates over a slow test: a direct shear of equivalent
-/// spheres read a 44 kPa peak at 0.3 of the Rayleigh step and 75 kPa at 0.1 (README, "Known
-/// problem"). [`Epsd`] has no such creep.
+/// Known fault, shared with EDEM's uncapped couple: the couple answers the angular velocity of
+/// the step, not the torque that drives it, so under a torque T that rolling resistance should
+/// hold (T < Σ μr |Fn| R) the body turns steadily at ω = T dt / (n I), where the per-contact cap
+/// equals T / n (tests/tests/effects.rs checks the fixed point). This creep is proportional to
+/// the time step and accumulates over a slow test: a direct shear of equivalent spheres read a
+/// 44 kPa peak at 0.3 of the Rayleigh step and 75 kPa at 0.1. The direct shear rig measures it
+/// as its rolling creep number and the fast profile bounds it (`chufa_rigs::MAX_ROLLING_CREEP`).
+/// [`Epsd`] has no such creep.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ConstantTorque;
 

@@ -56,6 +56,16 @@ pub const LOAD_AVERAGE_S: f64 = 0.01;
 /// (the 61.8 mm box is only seven seeds wide) and compact to about 0.5 under load, so 0.45 of
 /// the box volume fills it to about its 20 mm once loaded.
 pub const DEFAULT_SOLID_FRACTION: f64 = 0.45;
+/// Rolling creep number ([`DirectShear::rolling_creep_number`]) the fast profile's shear may
+/// always reach. Equivalent spheres of Jinong 1 at 100 kPa (8 mm, six pours each, peak/residual
+/// kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4, C = 2.7 56.0/44.2, C = 2.0 61.8/51.7,
+/// C = 1.3 74.6/58.5, C = 0.44 67.7/57.5, and the paper profile (C = 1.0) 72.6/64.7: the
+/// strength falls steadily above C ≈ 1.3 and does not move beyond the noise below it.
+pub const MAX_ROLLING_CREEP: f64 = 1.0;
+/// The paper profile's time step over its shear speed, 5e-7 s / 0.002 m/s, s²/m. The rolling
+/// creep per metre sheared is proportional to dt / v, so a fast shear at this ratio or below
+/// creeps no more than the paper's (and EDEM's, whose uncapped couple creeps likewise) does.
+pub const PAPER_DT_PER_SPEED: f64 = 5e-7 / 0.002;
 /// Overlap guard of the bulk rigs (fraction of the smaller radius). Hertz contacts of the
 /// paper's seeds (G = 165 MPa) under 200 kPa overlap by about 9 % on average at the smallest
 /// spheres and force chains carry several times the mean (27 % at five times, 39 % measured);
@@ -127,6 +137,16 @@ const OUTPUTS: &[OutputSpec] = &[
         key: "inertial_number",
         unit: "1",
         doc: "(v/H) d sqrt(rho/sigma): below 1e-3 the shear is quasi-static",
+    },
+    OutputSpec {
+        key: "rolling_creep_number",
+        unit: "1",
+        doc: "(30/pi) mu_r sigma dt / (rho d v): the rolling friction's time-step creep against the shear's rotation; the fast profile holds it at 1 or at the paper profile's, whichever is larger",
+    },
+    OutputSpec {
+        key: "shear_dt_s",
+        unit: "s",
+        doc: "time step while shearing",
     },
 ];
 
@@ -200,6 +220,8 @@ pub struct DirectShear {
     pub timing: Timing,
     /// Time step, s.
     pub dt: f64,
+    /// Time step while shearing, s ([`DirectShear::set_shear_dt`]).
+    shear_dt: f64,
     n_seeds: usize,
     st: State,
 }
@@ -314,6 +336,7 @@ impl DirectShear {
             height_m,
             timing,
             dt,
+            shear_dt: dt,
             n_seeds,
             st: State::default(),
         })
@@ -374,6 +397,70 @@ impl DirectShear {
             * libm::sqrt(rho / self.normal_stress_pa)
     }
 
+    /// Sets the time step of the shear phase (pouring and loading keep [`DirectShear::dt`]; `new`
+    /// sets both alike). The fast profile bounds it by [`MAX_ROLLING_CREEP`].
+    pub fn set_shear_dt(&mut self, dt: f64) -> Result<(), ParamError> {
+        if !(dt > 0.0 && dt <= 1e-3) {
+            return Err(ParamError {
+                field: "shear_dt_s",
+                value: dt,
+                range: "(0, 1e-3] s",
+            });
+        }
+        self.shear_dt = dt;
+        Ok(())
+    }
+
+    /// The time step of the shear phase, s.
+    pub fn shear_dt(&self) -> f64 {
+        self.shear_dt
+    }
+
+    /// Sets the time step of every phase, s (unchecked, as the `dt` field).
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+        self.shear_dt = dt;
+    }
+
+    /// The fast profile's shear step: [`DirectShear::dt`], or less where the rolling creep at the
+    /// current speed would exceed both `max_creep` ([`MAX_ROLLING_CREEP`] by default) and the
+    /// paper profile's creep at this stress ([`PAPER_DT_PER_SPEED`]): the fast shear creeps no
+    /// more than the paper's, or, where the paper creeps less, no more than where the strength
+    /// has converged. Call after setting the speed and `dt`.
+    pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
+        let converged = self.time_step_for_rolling_creep(max_creep);
+        let paper = PAPER_DT_PER_SPEED * self.shear_speed_m_s;
+        self.shear_dt = self.dt.min(converged.max(paper));
+    }
+
+    /// The rolling creep number of shearing at time step `dt`: how fast a seed that rolling
+    /// friction should hold turns, against how fast the shear turns it.
+    ///
+    /// EDEM's rolling friction ([`chufa_contact::ConstantTorque`], and EDEM's own uncapped
+    /// couple alike) acts on the angular velocity of the step before: under a held torque a seed
+    /// turns by up to ω_c = M dt / I per step, M = μr (d/2) F the couple of one contact. With
+    /// F = σ d² (a seed's share of the load) and I = m d²/10, against the shear's rate v/d:
+    /// C = ω_c d / v = (30/π) μr σ dt / (ρ d v), with μr the larger of the seed–seed and
+    /// seed–box values. The creep is a time-step artefact: it adds rotation the physics does
+    /// not have, so a large C weakens the sample ([`MAX_ROLLING_CREEP`] gives the measured
+    /// trend). The paper's own profile runs at C ≈ 1 at 100 kPa and 2 at 200 kPa.
+    pub fn rolling_creep_number(&self, dt: f64) -> f64 {
+        let seed = chufa_contact::materials::SEED;
+        let mu_r = self.materials.pair(seed, seed).rolling_friction.max(
+            self.materials
+                .pair(seed, self.box_material)
+                .rolling_friction,
+        );
+        30.0 / core::f64::consts::PI * mu_r * self.normal_stress_pa * dt
+            / (seed_density(&self.materials) * self.seed_diameter() * self.shear_speed_m_s)
+    }
+
+    /// The time step at which [`DirectShear::rolling_creep_number`] is `c` (infinite without
+    /// rolling friction), s.
+    pub fn time_step_for_rolling_creep(&self, c: f64) -> f64 {
+        c / self.rolling_creep_number(1.0)
+    }
+
     /// The shear speed at which the inertial number is `i` for this sample and stress, m/s.
     pub fn speed_for_inertial_number(&self, i: f64) -> f64 {
         self.shear_speed_m_s * i / self.inertial_number()
@@ -431,6 +518,13 @@ impl DirectShear {
         if self.st.sample_height < 0.5 * (self.height_m + self.seed_diameter()) {
             self.st.phase = TOO_LOW;
             return;
+        }
+        if world.config().dt != self.shear_dt {
+            let mut c = *world.config();
+            c.dt = self.shear_dt;
+            // Cannot fail: the world's settings were valid and `set_shear_dt` checked the step.
+            let switched = world.set_config(c);
+            debug_assert!(switched.is_ok());
         }
         let v = DVec3::new(self.shear_speed_m_s, 0.0, 0.0);
         for k in [BOTTOM, LOWER_RING, LOWER_FLANGE] {
@@ -597,6 +691,8 @@ impl Rig for DirectShear {
             "sample_mass_g" => Some(self.pour.mass_of(self.n_seeds) * 1e3),
             "sample_height_mm" if shearing => Some(self.st.sample_height * 1e3),
             "inertial_number" => Some(self.inertial_number()),
+            "rolling_creep_number" => Some(self.rolling_creep_number(self.shear_dt)),
+            "shear_dt_s" => Some(self.shear_dt),
             "max_overlap_pct" if shearing => Some(self.st.max_overlap * 100.0),
             "residual_shear_stress_kpa" if self.st.late_n > 0.0 => {
                 Some(self.st.late_sum / self.st.late_n * 1e-3)
@@ -619,8 +715,10 @@ impl Rig for DirectShear {
             // Pouring from the column top, settling and loading: bounded generously (adhesive
             // seeds settle slowly: 1.5 s stopped a quarter of the runs at 400 J/m²).
             Timing::Settled => 4.0 + libm::sqrt(2.0 * self.column_top() / 9.81),
-        } + self.shear_displacement_m / self.shear_speed_m_s;
-        (t / self.dt) as u64 + 1000
+        };
+        (t / self.dt) as u64
+            + (self.shear_displacement_m / (self.shear_speed_m_s * self.shear_dt)) as u64
+            + 1000
     }
     fn series(&self) -> &'static [OutputSpec] {
         SERIES
