@@ -1438,8 +1438,9 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             .map_err(bad)?;
             (AnyRig::Incline(i), 0.1)
         }
-        // Bulk rigs: 0.3 of the Rayleigh step (EDEM's recommended 20-40 %); the fast profile's
-        // agreement with the paper's 5e-7 s is measured in tests/tests/bulk.rs.
+        // Bulk rigs: 0.3 of the Rayleigh step (EDEM's recommended 20-40 %), direct shear's shear
+        // phase bounded by the rolling creep below; the fast profile's agreement with the
+        // paper's 5e-7 s is measured by `chufa validate` (section 5).
         "direct-shear" => {
             let (mats, box_mat) = bulk_materials(variety, &req.params)?;
             let pour = chufa_rigs::Pour::new(seed, spread()?, req.seed).map_err(bad)?;

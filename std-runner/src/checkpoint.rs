@@ -16,8 +16,10 @@ use std::path::Path;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
-/// Format version; files of another version are refused.
-pub const FORMAT_VERSION: u32 = 1;
+/// Format version; files of another version are refused. 2: direct shear switches to its own
+/// time step when shearing starts, so a version-1 file taken before that would resume at the
+/// pouring step and one taken after at the old shear step.
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Everything a world holds that a resume needs.

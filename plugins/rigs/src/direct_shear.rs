@@ -141,7 +141,7 @@ const OUTPUTS: &[OutputSpec] = &[
     OutputSpec {
         key: "rolling_creep_number",
         unit: "1",
-        doc: "(30/pi) mu_r sigma dt / (rho d v): the rolling friction's time-step creep against the shear's rotation; the fast profile holds it at 1 or at the paper profile's, whichever is larger",
+        doc: "(30/pi) mu_r sigma dt / (rho d v): the rolling friction's time-step creep against the shear's rotation; the fast profile holds it at most at 1 or at the paper profile's, whichever is larger",
     },
     OutputSpec {
         key: "shear_dt_s",
@@ -218,7 +218,8 @@ pub struct DirectShear {
     pub height_m: f64,
     /// Phase changes.
     pub timing: Timing,
-    /// Time step, s.
+    /// Time step of pouring and loading, s (and of shearing unless changed after: assign
+    /// both with [`DirectShear::set_dt`]).
     pub dt: f64,
     /// Time step while shearing, s ([`DirectShear::set_shear_dt`]).
     shear_dt: f64,
@@ -398,7 +399,8 @@ impl DirectShear {
     }
 
     /// Sets the time step of the shear phase (pouring and loading keep [`DirectShear::dt`]; `new`
-    /// sets both alike). The fast profile bounds it by [`MAX_ROLLING_CREEP`].
+    /// sets both alike). [`DirectShear::limit_shear_dt_by_rolling_creep`] chooses the fast
+    /// profile's.
     pub fn set_shear_dt(&mut self, dt: f64) -> Result<(), ParamError> {
         if !(dt > 0.0 && dt <= 1e-3) {
             return Err(ParamError {
@@ -427,8 +429,15 @@ impl DirectShear {
     /// paper profile's creep at this stress ([`PAPER_DT_PER_SPEED`]): the fast shear creeps no
     /// more than the paper's, or, where the paper creeps less, no more than where the strength
     /// has converged. Call after setting the speed and `dt`.
+    /// Without rolling friction there is no creep, and a `max_creep` that is not positive sets
+    /// no bound: the step stays at `dt`.
     pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
-        let converged = self.time_step_for_rolling_creep(max_creep);
+        let per_second = self.rolling_creep_number(1.0);
+        if !(max_creep > 0.0 && per_second > 0.0) {
+            self.shear_dt = self.dt;
+            return;
+        }
+        let converged = max_creep / per_second;
         let paper = PAPER_DT_PER_SPEED * self.shear_speed_m_s;
         self.shear_dt = self.dt.min(converged.max(paper));
     }
