@@ -56,6 +56,17 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (m, v.sqrt())
 }
 
+/// "mean ± sd", and how many of the `of` seeds gave a value when some did not (a run that
+/// stopped, e.g. a sample that loaded below the shear plane).
+fn mean_sd_text(x: &[f64], of: u64, digits: usize) -> String {
+    let (m, sd) = mean_sd(x);
+    let mut s = format!("{m:.digits$} ± {sd:.digits$}");
+    if (x.len() as u64) < of {
+        s.push_str(&format!(" ({} of {of} seeds)", x.len()));
+    }
+    s
+}
+
 fn output(r: &Option<Value>, key: &str) -> Option<f64> {
     r.as_ref()?["outputs"][key].as_f64()
 }
@@ -349,17 +360,17 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
                 .filter_map(|r| output(r, "residual_shear_stress_kpa"))
                 .collect();
             let (m, sd) = mean_sd(&peaks);
-            let (mr, sdr) = mean_sd(&residual);
             points.push((*mu, m, sd));
             let _ = writeln!(
                 table,
-                "| {mu} | {m:.1} ± {sd:.1} | {edem} | {:.2} | {:+.1} % | {} |",
+                "| {mu} | {} | {edem} | {:.2} | {:+.1} % | {} |",
+                mean_sd_text(&peaks, c.a.seeds, 1),
                 m / edem,
                 100.0 * (m - measured) / measured,
                 if residual.is_empty() {
                     "—".to_string()
                 } else {
-                    format!("{mr:.1} ± {sdr:.1}")
+                    mean_sd_text(&residual, c.a.seeds, 1)
                 }
             );
         }
@@ -456,8 +467,9 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
             let want = test.strength_at_kpa(*s);
             let _ = writeln!(
                 md,
-                "| {} | {s} | {m:.1} ± {sd:.1} | {want:.1} | {:+.1} kPa ({:+.0} %) |",
+                "| {} | {s} | {} | {want:.1} | {:+.1} kPa ({:+.0} %) |",
                 v.name(),
+                mean_sd_text(&peaks, c.a.seeds, 1),
                 m - want,
                 100.0 * (m - want) / want
             );
@@ -626,7 +638,9 @@ fn profiles_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
             let se = (fsd * fsd / f.len().max(1) as f64 + psd * psd / p.len().max(1) as f64).sqrt();
             let _ = writeln!(
                 md,
-                "| {rig} | {key} | {fm:.2} ± {fsd:.2} | {pm:.2} ± {psd:.2} | {:+.1} % | {} |",
+                "| {rig} | {key} | {} | {} | {:+.1} % | {} |",
+                mean_sd_text(&f, c.a.seeds, 2),
+                mean_sd_text(&p, c.a.seeds, 2),
                 100.0 * (fm - pm) / pm,
                 if (fm - pm).abs() <= 2.0 * se {
                     "yes"

@@ -64,14 +64,22 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
     rig.shear_speed_m_s = rig.speed_for_inertial_number(5e-4).max(0.002);
     rig.limit_shear_dt_by_rolling_creep(chufa_rigs::MAX_ROLLING_CREEP);
     let one = Threads::new(1).unwrap();
-    let mut escaped = 0;
+    assert!(
+        rig.shear_dt() < rig.dt,
+        "the creep bound cuts these spheres' shear step"
+    );
+    let (mut escaped, mut switched) = (0, false);
     let out = execute(&mut rig, &PaperModel::default(), &one, |w, r| {
+        if r.phase() == "shear" {
+            switched = w.config().dt == r.shear_dt();
+        }
         if r.phase() == "done" {
             escaped = count_escaped(w);
         }
         true
     })
     .unwrap();
+    assert!(switched, "the world shears at the rig's shear step");
     let get = |k: &str| out.outputs.iter().find(|(kk, _)| *kk == k).unwrap().1;
     Sheared {
         max_shear_kpa: get("max_shear_stress_kpa"),
