@@ -161,8 +161,9 @@ fn shear_strength_rises_with_seed_seed_friction() {
     // Four pours each: one pour's peak scatters by 10-15 % (measured, equivalent spheres at
     // 100 kPa), so the mean of four by about 6 % and the ratio of two means by about 9 %.
     // Measured at these seeds: 0.15 -> 53.9 kPa, 0.55 -> 71.9 kPa, a ratio of 1.33 (EDEM's
-    // Table 10 rises 2.42x over the same range with 9-sphere seeds at 200 kPa). Friction that did nothing would give
-    // 1.00 ± 0.09; 1.15 lies two of its deviations below the measured rise.
+    // Table 10 rises 2.42x over the same range with 9-sphere seeds at 200 kPa). Friction that
+    // did nothing would give 1.00 ± 0.09; 1.2 (the single-pour bound of before) lies over two
+    // of those deviations above it.
     let mean = |mu: f64| {
         (1..=4)
             .map(|s| shear(mu, 100.0, s).max_shear_kpa)
@@ -172,7 +173,7 @@ fn shear_strength_rises_with_seed_seed_friction() {
     let (smooth, rough) = (mean(0.15), mean(0.55));
     eprintln!("mean peak: mu_s 0.15 {smooth:.1} kPa, 0.55 {rough:.1} kPa");
     assert!(
-        rough > 1.15 * smooth,
+        rough > 1.2 * smooth,
         "mean τ(μs 0.55) = {rough}, mean τ(μs 0.15) = {smooth}"
     );
 }

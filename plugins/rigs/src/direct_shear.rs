@@ -221,7 +221,8 @@ pub struct DirectShear {
     /// Time step of pouring and loading, s (and of shearing unless changed after: assign
     /// both with [`DirectShear::set_dt`]).
     pub dt: f64,
-    /// Time step while shearing, s ([`DirectShear::set_shear_dt`]).
+    /// Time step while shearing, s: [`DirectShear::dt`] or, in the fast profile, less
+    /// ([`DirectShear::limit_shear_dt_by_rolling_creep`]).
     shear_dt: f64,
     n_seeds: usize,
     st: State,
@@ -398,21 +399,6 @@ impl DirectShear {
             * libm::sqrt(rho / self.normal_stress_pa)
     }
 
-    /// Sets the time step of the shear phase (pouring and loading keep [`DirectShear::dt`]; `new`
-    /// sets both alike). [`DirectShear::limit_shear_dt_by_rolling_creep`] chooses the fast
-    /// profile's.
-    pub fn set_shear_dt(&mut self, dt: f64) -> Result<(), ParamError> {
-        if !(dt > 0.0 && dt <= 1e-3) {
-            return Err(ParamError {
-                field: "shear_dt_s",
-                value: dt,
-                range: "(0, 1e-3] s",
-            });
-        }
-        self.shear_dt = dt;
-        Ok(())
-    }
-
     /// The time step of the shear phase, s.
     pub fn shear_dt(&self) -> f64 {
         self.shear_dt
@@ -432,12 +418,12 @@ impl DirectShear {
     /// Without rolling friction there is no creep, and a `max_creep` that is not positive sets
     /// no bound: the step stays at `dt`.
     pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
-        let per_second = self.rolling_creep_number(1.0);
-        if !(max_creep > 0.0 && per_second > 0.0) {
+        if max_creep.is_nan() || max_creep <= 0.0 {
             self.shear_dt = self.dt;
             return;
         }
-        let converged = max_creep / per_second;
+        // Infinite without rolling friction, which leaves `dt`.
+        let converged = self.time_step_for_rolling_creep(max_creep);
         let paper = PAPER_DT_PER_SPEED * self.shear_speed_m_s;
         self.shear_dt = self.dt.min(converged.max(paper));
     }
@@ -531,7 +517,8 @@ impl DirectShear {
         if world.config().dt != self.shear_dt {
             let mut c = *world.config();
             c.dt = self.shear_dt;
-            // Cannot fail: the world's settings were valid and `set_shear_dt` checked the step.
+            // Cannot fail: the world's settings were valid, and the shear step is the pouring
+            // step or a positive one below it.
             let switched = world.set_config(c);
             debug_assert!(switched.is_ok());
         }
