@@ -692,6 +692,90 @@ impl<'a> World<'a> {
         Ok(id)
     }
 
+    /// Remove the bodies for which `remove(index, body)` is true (a seed leaving a machine, the
+    /// excess struck off a filled box); returns how many went. The others keep their order,
+    /// state and forces, and the contact histories among them (bit for bit); body and sphere
+    /// indices above a removed body shift down. The pair lists are rebuilt at the next step.
+    pub fn remove_bodies(&mut self, mut remove: impl FnMut(usize, &Body) -> bool) -> usize {
+        const GONE: u32 = u32::MAX;
+        // New sphere indices go to `aux.sorted` (scratch outside a rebuild); a removed body is
+        // marked by its `first_sphere`.
+        let (mut removed, mut next) = (0, 0u32);
+        for b in 0..self.n_bodies {
+            let body = self.buf.bodies[b];
+            let gone = remove(b, &body);
+            let first = body.first_sphere as usize;
+            for a in &mut self.buf.aux[first..first + body.sphere_count as usize] {
+                a.sorted = if gone { GONE } else { next };
+                next += u32::from(!gone);
+            }
+            if gone {
+                self.buf.bodies[b].first_sphere = GONE;
+                removed += 1;
+            }
+        }
+        if removed == 0 {
+            return 0;
+        }
+        // Each sphere's runs of pairs lie in sphere order, so compacting them in place only ever
+        // moves entries down, and the index map is monotone: a run stays sorted by partner.
+        let (mut np, mut nw) = (0, 0);
+        for s in 0..self.n_spheres {
+            let a = self.buf.aux[s];
+            let (p0, w0) = (np, nw);
+            if a.sorted != GONE {
+                for k in a.pair_start as usize..a.pair_end as usize {
+                    let p = self.buf.pairs[k];
+                    let j = self.buf.aux[p.j as usize].sorted;
+                    if j != GONE {
+                        self.buf.pairs[np] = Pair {
+                            i: a.sorted,
+                            j,
+                            ..p
+                        };
+                        np += 1;
+                    }
+                }
+                for k in a.wall_start as usize..a.wall_end as usize {
+                    self.buf.wall_pairs[nw] = WallPair {
+                        sphere: a.sorted,
+                        ..self.buf.wall_pairs[k]
+                    };
+                    nw += 1;
+                }
+            }
+            let a = &mut self.buf.aux[s];
+            (a.pair_start, a.pair_end) = (p0 as u32, np as u32);
+            (a.wall_start, a.wall_end) = (w0 as u32, nw as u32);
+        }
+        let (mut nb, mut ns) = (0, 0);
+        for b in 0..self.n_bodies {
+            let body = self.buf.bodies[b];
+            if body.first_sphere == GONE {
+                continue;
+            }
+            let first = body.first_sphere as usize;
+            for k in first..first + body.sphere_count as usize {
+                self.buf.spheres[ns] = Sphere {
+                    body: nb as u32,
+                    ..self.buf.spheres[k]
+                };
+                self.buf.aux[ns] = self.buf.aux[k];
+                ns += 1;
+            }
+            self.buf.bodies[nb] = Body {
+                first_sphere: (ns - body.sphere_count as usize) as u32,
+                ..body
+            };
+            nb += 1;
+        }
+        (self.n_bodies, self.n_spheres) = (nb, ns);
+        (self.n_pairs, self.n_wall_pairs) = (np, nw);
+        self.balance.cross_valid = false;
+        self.needs_build = true;
+        removed
+    }
+
     /// The spheres of body `b`.
     pub fn body_spheres(&self, b: usize) -> &[Sphere] {
         let body = &self.buf.bodies[b];
