@@ -692,20 +692,24 @@ impl<'a> World<'a> {
         Ok(id)
     }
 
-    /// Remove the bodies for which `remove(index, body)` is true (a seed leaving a machine, the
-    /// excess struck off a filled box); returns how many went. The others keep their order,
+    /// Remove the bodies for which `remove(index, body, its spheres)` is true (a seed leaving a
+    /// machine, the excess struck off a filled box); returns how many went. The others keep their order,
     /// state and forces, and the contact histories among them (bit for bit); body and sphere
     /// indices above a removed body shift down. The pair lists are rebuilt at the next step.
-    pub fn remove_bodies(&mut self, mut remove: impl FnMut(usize, &Body) -> bool) -> usize {
+    pub fn remove_bodies(
+        &mut self,
+        mut remove: impl FnMut(usize, &Body, &[Sphere]) -> bool,
+    ) -> usize {
         const GONE: u32 = u32::MAX;
         // New sphere indices go to `aux.sorted` (scratch outside a rebuild); a removed body is
         // marked by its `first_sphere`.
         let (mut removed, mut next) = (0, 0u32);
         for b in 0..self.n_bodies {
             let body = self.buf.bodies[b];
-            let gone = remove(b, &body);
             let first = body.first_sphere as usize;
-            for a in &mut self.buf.aux[first..first + body.sphere_count as usize] {
+            let range = first..first + body.sphere_count as usize;
+            let gone = remove(b, &body, &self.buf.spheres[range.clone()]);
+            for a in &mut self.buf.aux[range] {
                 a.sorted = if gone { GONE } else { next };
                 next += u32::from(!gone);
             }

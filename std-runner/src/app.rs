@@ -684,7 +684,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "g",
         default: "auto",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "mass of seeds poured in (auto: 45 % of the box volume in solid seed)",
+        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds above it, as the paper's box was filled and smoothed; the mass left is an output)",
     },
     Spec {
         key: "max_rolling_creep",
@@ -1446,10 +1446,9 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             let pour = chufa_rigs::Pour::new(seed, spread()?, req.seed).map_err(bad)?;
             let paper = req.profile == ProfileArg::Paper;
             let disp_mm = n("shear_displacement_mm").unwrap_or(19.0);
-            let mass_kg = n("sample_mass_g").map_or_else(
-                || chufa_rigs::DirectShear::default_sample_mass(variety.density_kg_m3()),
-                |g| g * 1e-3,
-            );
+            let fill = n("sample_mass_g").map_or(chufa_rigs::Fill::Level, |g| {
+                chufa_rigs::Fill::Mass(g * 1e-3)
+            });
             let timing = if paper {
                 chufa_rigs::Timing::Fixed {
                     load_at_s: 2.0,
@@ -1466,7 +1465,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
                 n("normal_stress_kpa").unwrap_or(200.0) * 1e3,
                 0.002,
                 disp_mm * 1e-3,
-                mass_kg,
+                fill,
                 timing,
                 1e-5,
             )

@@ -59,6 +59,9 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
 /// "mean ± sd", and how many of the `of` seeds gave a value when some did not (a run that
 /// stopped, e.g. a sample that loaded below the shear plane).
 fn mean_sd_text(x: &[f64], of: u64, digits: usize) -> String {
+    if x.is_empty() {
+        return format!("none (0 of {of} seeds)");
+    }
     let (m, sd) = mean_sd(x);
     let mut s = format!("{m:.digits$} ± {sd:.digits$}");
     if (x.len() as u64) < of {
@@ -401,7 +404,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let mut why = String::new();
     let _ = writeln!(
         why,
-        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, give {:.1} and {:.1} kPa against EDEM's 50.7 and 122.9. The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass (not given by the paper; here {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded) is the third unknown. **Time step:** the runs shear at rolling creep numbers {:.2}–{:.2} ({}-sphere seeds) and {:.2}–{:.2} (spheres), at or below the paper profile's 2.0 at 200 kPa (README, \"Rolling creep\"; section 5 checks the fast profile against the paper's). 9-sphere seeds still gain strength at smaller steps, so their numbers carry a time-step error that EDEM, at the paper's step, shares.\n",
+        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, give {:.1} and {:.1} kPa against EDEM's 50.7 and 122.9. The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass is the third unknown: the paper weighed its samples without giving the mass; chufa fills the box to its rim and strikes off every seed that rises above it (the paper's box was \"evenly filled ... and the surface was smoothed\"), which leaves {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded. **Time step:** the runs shear at rolling creep numbers {:.2}–{:.2} ({}-sphere seeds) and {:.2}–{:.2} (spheres), at or below the paper profile's 2.0 at 200 kPa (README, \"Rolling creep\"; section 5 checks the fast profile against the paper's). 9-sphere seeds still gain strength at smaller steps, so their numbers carry a time-step error that EDEM, at the paper's step, shares.\n",
         TABLE10[4].1 / TABLE10[0].1,
         c.spheres,
         rise(0),
@@ -465,13 +468,16 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
                 .collect();
             let (m, sd) = mean_sd(&peaks);
             let want = test.strength_at_kpa(*s);
+            let miss = if peaks.is_empty() {
+                "no prediction".to_string()
+            } else {
+                format!("{:+.1} kPa ({:+.0} %)", m - want, 100.0 * (m - want) / want)
+            };
             let _ = writeln!(
                 md,
-                "| {} | {s} | {} | {want:.1} | {:+.1} kPa ({:+.0} %) |",
+                "| {} | {s} | {} | {want:.1} | {miss} |",
                 v.name(),
                 mean_sd_text(&peaks, c.a.seeds, 1),
-                m - want,
-                100.0 * (m - want) / want
             );
             points.push((*s, m, sd));
         }

@@ -8,6 +8,9 @@
 //! The shear runs at 0.3 of the Rayleigh step throughout (`max_rolling_creep` = 10, above the
 //! 2–6 these runs reach): the rolling creep bound would double their cost, and since data and
 //! model share the step, its creep is part of the model diagnosed, the same on both sides.
+//! Likewise the samples are poured to a given mass (`sample_mass_g` = 36.1755, 45 % of the box
+//! volume in solid seed, the rig's default before the level fill) rather than struck level:
+//! these tests are about the diagnosis, and their tuned noise levels were measured on it.
 //! The three tests share one campaign store and run one at a time (each diagnosis runs two
 //! simulations at a time, the machine has two cores).
 
@@ -51,7 +54,7 @@ fn json(args: &[&str], d: &Path) -> Value {
 /// Direct shear at four normal stresses: peak, residual and loaded sample height.
 fn shear_template(d: &Path) -> &'static str {
     let mut s = String::from(
-        "rig,variety,spheres,normal_stress_kpa,shear_displacement_mm,max_rolling_creep,quantity,mean,sd,n\n",
+        "rig,variety,spheres,normal_stress_kpa,shear_displacement_mm,max_rolling_creep,sample_mass_g,quantity,mean,sd,n\n",
     );
     for sigma in [25, 50, 100, 200] {
         for q in [
@@ -59,7 +62,9 @@ fn shear_template(d: &Path) -> &'static str {
             "residual_shear_stress_kpa",
             "sample_height_mm",
         ] {
-            s.push_str(&format!("direct-shear,jinong1,1,{sigma},6,10,{q},1,1,1\n"));
+            s.push_str(&format!(
+                "direct-shear,jinong1,1,{sigma},6,10,36.1755,{q},1,1,1\n"
+            ));
         }
     }
     std::fs::write(d.join("shear.csv"), s).unwrap();

@@ -7,7 +7,7 @@ use chufa_contact::PaperModel;
 use chufa_contact::materials::{PMMA, SEED};
 use chufa_core::glam::DVec3;
 use chufa_core::{Clump, Interaction, WallShape, timestep::rayleigh_time_step};
-use chufa_rigs::{DirectShear, Pour, Timing};
+use chufa_rigs::{DirectShear, Fill, Pour, Timing};
 use chufa_seeds::{ParameterSet, Variety, material_table};
 
 /// The sphere of the mean seed's volume: nine times cheaper than the 9-sphere model, and the
@@ -47,7 +47,6 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
     let v: &'static dyn Variety = &chufa_seeds::Jinong1;
     // The calibrated rolling friction, 0.05 (Table 11).
     let (mats, pour, dt) = jinong1_spheres(mu, 0.05, seed);
-    let mass = DirectShear::default_sample_mass(v.density_kg_m3());
     let mut rig = DirectShear::new(
         v,
         mats,
@@ -56,7 +55,7 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
         sigma_kpa * 1e3,
         0.002,
         8e-3,
-        mass,
+        Fill::Level,
         Timing::Settled,
         dt,
     )
@@ -193,7 +192,7 @@ fn bad_direct_shear_parameters_are_refused_with_the_field() {
             sigma,
             speed,
             disp,
-            mass,
+            Fill::Mass(mass),
             Timing::Settled,
             1e-6,
         )

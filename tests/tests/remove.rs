@@ -80,7 +80,7 @@ fn removing_a_group_leaves_the_other_bit_identical() {
         "open frictional contacts in the kept group: {open}"
     );
     // The left group goes: the kept bodies and spheres shift down by 8 and 24.
-    assert_eq!(cut.remove_bodies(|b, _| b < 8), 8);
+    assert_eq!(cut.remove_bodies(|b, _, _| b < 8), 8);
     assert_eq!((cut.bodies().len(), cut.spheres().len()), (8, 24));
     for _ in 0..BEFORE {
         whole.step(&model, &mut ()).unwrap();
@@ -134,7 +134,7 @@ fn removing_a_body_in_contact_keeps_the_other_histories_and_drops_its_own() {
         .map(|&(i, j, h)| (map(i), map(j), h))
         .collect();
     let position_of_10 = w.bodies()[10].position;
-    assert_eq!(w.remove_bodies(|b, _| b == 9), 1);
+    assert_eq!(w.remove_bodies(|b, _, s| b == 9 && s.len() == 3), 1);
     assert_eq!(w.contact_histories().collect::<Vec<_>>(), kept);
     assert_eq!(w.bodies()[9].position, position_of_10);
     assert!(w.spheres()[27..30].iter().all(|s| s.body == 9));
@@ -149,5 +149,5 @@ fn removing_a_body_in_contact_keeps_the_other_histories_and_drops_its_own() {
         "{carried} of {}",
         kept.len()
     );
-    assert_eq!(w.remove_bodies(|_, _| false), 0);
+    assert_eq!(w.remove_bodies(|_, _, _| false), 0);
 }

@@ -1,6 +1,7 @@
 //! The direct shear test of Section 5.1: a cylindrical box (inner diameter 61.8 mm, height 20 mm)
-//! split at mid-height, filled by pouring seeds to the sample mass, loaded by a servo-controlled
-//! top plate to `normal_stress_kpa`, then sheared by moving the lower half at a constant speed.
+//! split at mid-height, filled by pouring seeds (to its rim, struck level, or to a given sample
+//! mass: [`Fill`]), loaded by a servo-controlled top plate to `normal_stress_kpa`, then sheared by
+//! moving the lower half at a constant speed.
 //! The shear stress is the horizontal force the seeds exert on the upper half (ring, its flange
 //! and the top plate) over the box's cross-section.
 //!
@@ -51,11 +52,17 @@ pub const LOAD_TOLERANCE: f64 = 0.03;
 /// Time constant of the averaged stress of [`LOAD_TOLERANCE`], s.
 pub const LOAD_AVERAGE_S: f64 = 0.01;
 
-/// Solid fraction of the default sample: the paper weighed its samples but does not give the
-/// mass. Jinong 1 9-sphere seeds poured into this box settle at a solid fraction of about 0.41
-/// (the 61.8 mm box is only seven seeds wide) and compact to about 0.5 under load, so 0.45 of
-/// the box volume fills it to about its 20 mm once loaded.
+/// Solid fraction of [`DirectShear::default_sample_mass`], the default of sessions before the
+/// level fill: Jinong 1 9-sphere seeds poured into this box settle at a solid fraction of about
+/// 0.41 (the 61.8 mm box is only seven seeds wide) and compact to about 0.5 under load, so 0.45 of
+/// the box volume fills it to about 17 mm once loaded. It does not carry over to other shapes:
+/// Jinong 2's flat seeds (13.7 × 8.0 × 5.8 mm) stack denser and loaded 7 of 12 samples below
+/// the shear plane, which is why [`Fill::Level`] is the default now.
 pub const DEFAULT_SOLID_FRACTION: f64 = 0.45;
+/// Seeds poured for [`Fill::Level`], as a solid fraction of the box volume: more than any shape
+/// settles at in this box (spheres about 0.58, Jinong 1 9-sphere seeds 0.41), so the poured bed
+/// always rises above the rim and the strike leaves a full box.
+pub const LEVEL_FILL_SOLID_FRACTION: f64 = 0.75;
 /// Rolling creep number ([`DirectShear::rolling_creep_number`]) the fast profile's shear may
 /// always reach. Equivalent spheres of Jinong 1 at 100 kPa (8 mm, six pours each, peak/residual
 /// kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4, C = 2.7 56.0/44.2, C = 2.0 61.8/51.7,
@@ -81,6 +88,19 @@ const LOWER_FLANGE: usize = 2;
 const UPPER_FLANGE: usize = 3;
 const UPPER_RING: usize = 4;
 const PLATE: usize = 5;
+
+/// How the box is filled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fill {
+    /// As the paper's laboratory did ("evenly filled ... and the surface was smoothed"): pour
+    /// [`LEVEL_FILL_SOLID_FRACTION`] of the box volume, and once the seeds rest strike off those
+    /// whose centre lies above the rim. The mass left is an output, as the paper's was weighed
+    /// (Jinong 1 9-sphere seeds: 45.7 g, 21 mm high under 100 kPa; Jinong 2 53.5 g, 20.0 mm;
+    /// Jinong 3 38.3 g, 20.1 mm).
+    Level,
+    /// Pour this mass, kg (EDEM's way: the paper generated its recorded test mass).
+    Mass(f64),
+}
 
 /// How the rig moves from phase to phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -121,7 +141,12 @@ const OUTPUTS: &[OutputSpec] = &[
     OutputSpec {
         key: "sample_mass_g",
         unit: "g",
-        doc: "mass of the seeds in the box",
+        doc: "mass of the seeds in the box (after the strike of a level fill)",
+    },
+    OutputSpec {
+        key: "struck_seeds",
+        unit: "1",
+        doc: "seeds a level fill struck off above the rim (0 for a given mass)",
     },
     OutputSpec {
         key: "sample_height_mm",
@@ -210,7 +235,9 @@ pub struct DirectShear {
     pub shear_speed_m_s: f64,
     /// How far the lower box moves, m.
     pub shear_displacement_m: f64,
-    /// Mass of seeds poured, kg.
+    /// How the box is filled.
+    pub fill: Fill,
+    /// Mass of seeds poured, kg (before the strike of a level fill).
     pub sample_mass_kg: f64,
     /// Inner diameter, m.
     pub diameter_m: f64,
@@ -248,8 +275,11 @@ struct State {
     max_overlap: f64,
     late_sum: f64,
     late_n: f64,
+    struck: f64,
+    /// Mass in the box once loading starts (0 before), kg.
+    mass_in_box: f64,
 }
-const STATE_LEN: usize = 18;
+const STATE_LEN: usize = 20;
 
 const FILL: u8 = 0;
 const LOAD: u8 = 1;
@@ -268,7 +298,7 @@ impl DirectShear {
         normal_stress_pa: f64,
         shear_speed_m_s: f64,
         shear_displacement_m: f64,
-        sample_mass_kg: f64,
+        fill: Fill,
         timing: Timing,
         dt: f64,
     ) -> Result<Self, ParamError> {
@@ -308,6 +338,10 @@ impl DirectShear {
         let rho = seed_density(&materials);
         let box_volume = core::f64::consts::PI * 0.25 * diameter_m * diameter_m * height_m;
         let max_mass = 3.0 * rho * box_volume;
+        let sample_mass_kg = match fill {
+            Fill::Level => LEVEL_FILL_SOLID_FRACTION * rho * box_volume,
+            Fill::Mass(kg) => kg,
+        };
         if !(sample_mass_kg >= 10.0 * pour.template.mass && sample_mass_kg <= max_mass) {
             return bad(
                 "sample_mass_g",
@@ -333,6 +367,7 @@ impl DirectShear {
             normal_stress_pa,
             shear_speed_m_s,
             shear_displacement_m,
+            fill,
             sample_mass_kg,
             diameter_m,
             height_m,
@@ -344,7 +379,8 @@ impl DirectShear {
         })
     }
 
-    /// The default sample mass: [`DEFAULT_SOLID_FRACTION`] of the box volume in solid seed, kg.
+    /// The former default sample mass: [`DEFAULT_SOLID_FRACTION`] of the box volume in solid
+    /// seed, kg.
     pub fn default_sample_mass(seed_density: f64) -> f64 {
         DEFAULT_SOLID_FRACTION
             * seed_density
@@ -355,7 +391,7 @@ impl DirectShear {
             * 20e-3
     }
 
-    /// Seeds in the sample.
+    /// Seeds poured (a level fill strikes some of them off).
     pub fn seeds(&self) -> usize {
         self.n_seeds
     }
@@ -494,6 +530,15 @@ impl DirectShear {
     }
 
     fn start_load(&mut self, world: &mut World<'_>) {
+        if self.fill == Fill::Level {
+            // A seed stays if its centre lies in the box (what a mass-in-region sensor counts).
+            // Striking every seed that rises above the rim instead takes a whole layer off a
+            // sample only two seeds high: equivalent spheres then sheared at 13 kPa under
+            // 100 kPa, Jinong 1 9-sphere seeds loaded to 15.5 mm at 200 kPa.
+            let rim = self.height_m;
+            self.st.struck = world.remove_bodies(|_, b, _| b.position.z > rim) as f64;
+        }
+        self.st.mass_in_box = world.bodies().iter().map(|b| b.mass).sum();
         let top = top_of(world) + 2e-4;
         let w = &mut world.walls_mut()[PLATE];
         w.shape = WallShape::Plane {
@@ -684,8 +729,14 @@ impl Rig for DirectShear {
             "normal_stress_kpa" if self.st.sigma_n > 0.0 => {
                 Some(self.st.sigma_sum / self.st.sigma_n * 1e-3)
             }
-            "sample_mass_g" => Some(self.pour.mass_of(self.n_seeds) * 1e3),
-            "sample_height_mm" if shearing => Some(self.st.sample_height * 1e3),
+            "sample_mass_g" if self.st.mass_in_box > 0.0 => Some(self.st.mass_in_box * 1e3),
+            "sample_mass_g" if self.fill != Fill::Level => {
+                Some(self.pour.mass_of(self.n_seeds) * 1e3)
+            }
+            "struck_seeds" => Some(self.st.struck),
+            "sample_height_mm" if shearing || self.st.phase == TOO_LOW => {
+                Some(self.st.sample_height * 1e3)
+            }
             "inertial_number" => Some(self.inertial_number()),
             "rolling_creep_number" => Some(self.rolling_creep_number(self.shear_dt)),
             "shear_dt_s" => Some(self.shear_dt),
@@ -762,6 +813,8 @@ impl Rig for DirectShear {
             s.max_overlap,
             s.late_sum,
             s.late_n,
+            s.struck,
+            s.mass_in_box,
         ]);
         STATE_LEN
     }
@@ -769,7 +822,7 @@ impl Rig for DirectShear {
         let v = <[f64; STATE_LEN]>::try_from(state).map_err(|_| ParamError {
             field: "direct-shear state",
             value: state.len() as f64,
-            range: "18 values",
+            range: "20 values",
         })?;
         self.st = State {
             phase: v[0] as u8,
@@ -790,6 +843,8 @@ impl Rig for DirectShear {
             max_overlap: v[15],
             late_sum: v[16],
             late_n: v[17],
+            struck: v[18],
+            mass_in_box: v[19],
         };
         Ok(())
     }
