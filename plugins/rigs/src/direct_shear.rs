@@ -554,7 +554,7 @@ impl DirectShear {
     fn start_shear(&mut self, world: &mut World<'_>) {
         self.st.sample_height = Self::plate_height(world);
         // A sample that does not reach half a seed above the shear plane has nothing to shear
-        // (the defaults load to 15-18 mm, 5-8 mm above it).
+        // (a level fill loads to about 20 mm, 10 mm above it).
         if self.st.sample_height < 0.5 * (self.height_m + self.seed_diameter()) {
             self.st.phase = TOO_LOW;
             return;
