@@ -2,11 +2,24 @@
 
 use chufa::{Capacity, HeapStorage};
 use chufa_core::glam::DVec3;
-use chufa_core::{Interaction, Material, MaterialTable, World, WorldConfig};
+use chufa_core::{Clump, Interaction, Material, MaterialTable, SphereDef, World, WorldConfig};
 
 /// The calibrated seed material of the paper (G = 165 MPa, ν = 0.4, Jinong 1 density).
 pub fn seed_material() -> Material {
     Material::from_shear_modulus(165e6, 0.4, 1340.0).unwrap()
+}
+
+/// A bumpy three-sphere clump 8.5 mm long (seed material, Jinong 1 density): frictional
+/// contacts with history without a variety's shape.
+pub fn three_sphere_clump() -> Clump {
+    let s = |x: f64, r: f64| SphereDef {
+        offset: DVec3::new(x, 0.0, 0.0) * 1e-3,
+        radius: r * 1e-3,
+        material: 0,
+    };
+    Clump::from_sphere_sum(&[s(-2.0, 2.0), s(0.0, 2.5), s(2.5, 1.5)], 1340.0)
+        .unwrap()
+        .0
 }
 
 /// A table with the seed material (index 0) interacting with itself as given.

@@ -4,20 +4,9 @@
 use chufa::checkpoint::{self, Checkpoint, WorldState};
 use chufa_contact::PaperModel;
 use chufa_core::glam::DVec3;
-use chufa_core::{BodyDesc, Clump, SphereDef, Wall, World};
+use chufa_core::{BodyDesc, Wall, World};
 use chufa_rigs::SplitMix64;
-use chufa_tests::{one_material, storage, world};
-
-fn clump() -> Clump {
-    let s = |x: f64, r: f64| SphereDef {
-        offset: DVec3::new(x, 0.0, 0.0) * 1e-3,
-        radius: r * 1e-3,
-        material: 0,
-    };
-    Clump::from_sphere_sum(&[s(-2.0, 2.0), s(0.0, 2.5), s(2.5, 1.5)], 1340.0)
-        .unwrap()
-        .0
-}
+use chufa_tests::{one_material, storage, three_sphere_clump, world};
 
 fn populate(w: &mut World<'_>) {
     let mut c = *w.config();
@@ -29,7 +18,7 @@ fn populate(w: &mut World<'_>) {
         w.add_wall(Wall::plane(-n * 0.02, n, 0)).unwrap();
         w.add_wall(Wall::plane(n * 0.02, -n, 0)).unwrap();
     }
-    let c = clump();
+    let c = three_sphere_clump();
     let mut rng = SplitMix64::new(3);
     for i in 0..40 {
         let p = DVec3::new((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64) * 0.009

@@ -4,24 +4,13 @@
 
 use chufa_contact::PaperModel;
 use chufa_core::glam::DVec3;
-use chufa_core::{BodyDesc, Clump, SphereDef, Wall, World};
+use chufa_core::{BodyDesc, Wall, World};
 use chufa_rigs::SplitMix64;
-use chufa_tests::{one_material, storage, world};
-
-fn clump() -> Clump {
-    let s = |x: f64, r: f64| SphereDef {
-        offset: DVec3::new(x, 0.0, 0.0) * 1e-3,
-        radius: r * 1e-3,
-        material: 0,
-    };
-    Clump::from_sphere_sum(&[s(-2.0, 2.0), s(0.0, 2.5), s(2.5, 1.5)], 1340.0)
-        .unwrap()
-        .0
-}
+use chufa_tests::{one_material, storage, three_sphere_clump, world};
 
 /// Eight clumps around `centre` thrown at each other (with a sideways part, so that they rub).
 fn cluster(w: &mut World<'_>, centre: DVec3, rng: &mut SplitMix64) {
-    let c = clump();
+    let c = three_sphere_clump();
     for k in 0..8 {
         let d = DVec3::new(
             (k & 1) as f64 - 0.5,
