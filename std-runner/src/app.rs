@@ -684,7 +684,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "g",
         default: "auto",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds above it, as the paper's box was filled and smoothed; the mass left is an output)",
+        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is an output)",
     },
     Spec {
         key: "max_rolling_creep",
