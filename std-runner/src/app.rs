@@ -1841,7 +1841,10 @@ fn drive(
                 format!(" {}", o.unit)
             };
             let v = get(o.key);
-            let v = if v != 0.0 && v.abs() < 1e-3 {
+            // Counts (struck seeds) and exact zeros read as integers, not "30.0000".
+            let v = if v.fract() == 0.0 && v.abs() < 1e15 {
+                format!("{v:.0}")
+            } else if v.abs() < 1e-3 {
                 format!("{v:.3e}")
             } else {
                 format!("{v:.4}")
