@@ -684,7 +684,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "g",
         default: "auto",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is an output)",
+        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is the output sample_mass_g, and the resolved parameter is the mass poured before the strike)",
     },
     Spec {
         key: "max_rolling_creep",
@@ -779,7 +779,7 @@ const RIGS: &[(&str, &[&[Spec]], &str)] = &[
     (
         "direct-shear",
         &[DIRECT_SHEAR_OWN, BULK_MATERIALS],
-        "split cylindrical shear box (61.8 mm x 20 mm), poured, servo-loaded and sheared; peak shear stress (Section 5.1)",
+        "split cylindrical shear box (61.8 mm x 20 mm), poured, struck level, servo-loaded and sheared; peak shear stress (Section 5.1)",
     ),
     (
         "pile",

@@ -401,10 +401,41 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let end = |k: usize, which: usize| curves[k].1.get(which).map_or(f64::NAN, |p| p.1);
     let last = |k: usize| curves[k].1.last().map_or(f64::NAN, |p| p.1);
     let rise = |k: usize| last(k) / end(k, 0);
+    // The issue asks for EDEM's monotone trend as well as the ratios: name every step down.
+    let downs: Vec<&[(f64, f64, f64)]> =
+        curves[0].1.windows(2).filter(|w| w[1].1 < w[0].1).collect();
+    let within = downs.iter().all(|w| w[0].1 - w[1].1 < w[0].2.max(w[1].2));
+    let falls: Vec<String> = downs
+        .iter()
+        .map(|w| {
+            format!(
+                "{:.1} kPa at μs {} lies above {:.1} at {} (sds {:.1} and {:.1})",
+                w[0].1, w[0].0, w[1].1, w[1].0, w[0].2, w[1].2
+            )
+        })
+        .collect();
+    let trend = if falls.is_empty() {
+        " Like EDEM's, chufa's trend rises at every step.".to_string()
+    } else {
+        format!(
+            " Unlike EDEM's, chufa's trend is not monotone: {}; {}.",
+            falls.join("; "),
+            if within {
+                "each step down is smaller than the pour-to-pour sd"
+            } else {
+                "a step down larger than the pour-to-pour sd"
+            }
+        )
+    };
+    // "1.49", not "1.49–1.49", when every run shears at the same creep number.
+    let span = |v: &[f64]| {
+        let (a, b) = (format!("{:.2}", lo(v)), format!("{:.2}", hi(v)));
+        if a == b { a } else { format!("{a}–{b}") }
+    };
     let mut why = String::new();
     let _ = writeln!(
         why,
-        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x. At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, give {:.1} and {:.1} kPa against EDEM's 50.7 and 122.9. The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass is the third unknown: the paper weighed its samples without giving the mass; chufa fills the box to its rim and strikes off every seed whose centre lies above it (the paper's box was \"evenly filled ... and the surface was smoothed\"), which leaves {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded. **Time step:** the runs shear at rolling creep numbers {:.2}–{:.2} ({}-sphere seeds) and {:.2}–{:.2} (spheres), at or below the paper profile's 2.0 at 200 kPa (README, \"Rolling creep\"; section 5 checks the fast profile against the paper's). 9-sphere seeds still gain strength at smaller steps, so their numbers carry a time-step error that EDEM, at the paper's step, shares.\n",
+        "\n**Why chufa and EDEM differ.** From μs 0.15 to 0.55 EDEM's strength rises {:.2}x; chufa's {}-sphere seeds rise {:.2}x, equivalent spheres {:.2}x.{trend} At μs 0.15 a frictionless box changes chufa's peak from {:.1} to {:.1} kPa, so box friction is not what separates the two. What does: the 9-sphere seeds interlock in a sample only two to three seeds high (the box is 20 mm, a seed about 9 mm), so lifting one seed over another against 200 kPa sets the strength more than sliding friction does; spheres, which cannot interlock, give {:.1} and {:.1} kPa against EDEM's 50.7 and 122.9. The paper's filling of Figure 12 is read from a drawing (see `docs/seeds.md`: the hilum sphere and the trisection points are readings), so chufa's 9-sphere seed is bumpier than EDEM's may have been; the largest contact overlaps, {:.0}–{:.0} % of the smaller sphere radius, show seeds caught at the shear plane. The sample mass is the third unknown: the paper weighed its samples without giving the mass; chufa fills the box to its rim and strikes off every seed whose centre lies above it (the paper's box was \"evenly filled ... and the surface was smoothed\"), which leaves {:.1}–{:.1} g, {:.1}–{:.1} mm high once loaded. **Time step:** the runs shear at rolling creep numbers {} ({}-sphere seeds) and {} (spheres), at or below the paper profile's 2.0 at 200 kPa (README, \"Rolling creep\"; section 5 checks the fast profile against the paper's). 9-sphere seeds still gain strength at smaller steps, so their numbers carry a time-step error that EDEM, at the paper's step, shares.\n",
         TABLE10[4].1 / TABLE10[0].1,
         c.spheres,
         rise(0),
@@ -419,11 +450,9 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         hi(&masses),
         lo(&heights),
         hi(&heights),
-        lo(&creep[0]),
-        hi(&creep[0]),
+        span(&creep[0]),
         c.spheres,
-        lo(&creep[2]),
-        hi(&creep[2]),
+        span(&creep[2]),
     );
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(

@@ -13,7 +13,8 @@
 //! 3. the upper ring's bottom face (an annulus at z = H/2, fixed), likewise for the lower half;
 //! 4. the upper ring (a cylinder from H/2 up to the top of the pouring column, fixed): the seeds
 //!    are poured into it, so it is taller than the real ring, and nothing escapes;
-//! 5. the top plate (a plane facing down), placed on the poured bed and servo-controlled.
+//! 5. the top plate (a plane facing down), placed on the bed (struck level, for a level fill)
+//!    and servo-controlled.
 //!
 //! The servo sets the plate's vertical speed from the relative stress error
 //! e = (σ − σ₀)/σ₀ of a 1 ms low-pass filtered plate stress: v = K_p (e + ∫e dt / T_i),
@@ -59,13 +60,16 @@ pub const LOAD_AVERAGE_S: f64 = 0.01;
 /// Jinong 2's flat seeds (13.7 × 8.0 × 5.8 mm) stack denser and loaded 7 of 12 samples below
 /// the shear plane, which is why [`Fill::Level`] is the default now.
 pub const DEFAULT_SOLID_FRACTION: f64 = 0.45;
-/// Seeds poured for [`Fill::Level`], as a solid fraction of the box volume: more than any shape
-/// settles at in this box (spheres about 0.58, Jinong 1 9-sphere seeds 0.41), so the poured bed
-/// always rises above the rim and the strike leaves a full box.
+/// Seeds poured for [`Fill::Level`], as a solid fraction of the box volume: more than the shapes
+/// tried fill the box with once struck and loaded (Jinong 1 9-sphere seeds 45.7 g, a solid
+/// fraction of about 0.57; Jinong 3 38.3 g, about 0.54; Jinong 2's flat seeds 53.5 g, about 0.70, the
+/// closest, with 9 seeds struck), so the poured bed rises above the rim. A bed that does not
+/// reach it strikes nothing: `struck_seeds` = 0 says so, and `sample_height_mm` how high it
+/// loaded.
 pub const LEVEL_FILL_SOLID_FRACTION: f64 = 0.75;
 /// Rolling creep number ([`DirectShear::rolling_creep_number`]) the fast profile's shear may
-/// always reach. Equivalent spheres of Jinong 1 at 100 kPa (8 mm, six pours each, peak/residual
-/// kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4, C = 2.7 56.0/44.2, C = 2.0 61.8/51.7,
+/// always reach. Equivalent spheres of Jinong 1 at 100 kPa (8 mm, six pours each, the earlier
+/// 45 % mass fill, peak/residual kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4, C = 2.7 56.0/44.2, C = 2.0 61.8/51.7,
 /// C = 1.3 74.6/58.5, C = 0.44 67.7/57.5, and the paper profile (C = 1.0) 72.6/64.7: the
 /// strength falls steadily above C ≈ 1.3 and does not move beyond the noise below it.
 pub const MAX_ROLLING_CREEP: f64 = 1.0;
@@ -93,8 +97,8 @@ const PLATE: usize = 5;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Fill {
     /// As the paper's laboratory did ("evenly filled ... and the surface was smoothed"): pour
-    /// [`LEVEL_FILL_SOLID_FRACTION`] of the box volume, and once the seeds rest strike off those
-    /// whose centre lies above the rim. The mass left is an output, as the paper's was weighed
+    /// [`LEVEL_FILL_SOLID_FRACTION`] of the box volume, and once the seeds rest (at the fixed
+    /// load time in the paper profile) strike off those whose centre lies above the rim. The mass left is an output, as the paper's was weighed
     /// (Jinong 1 9-sphere seeds: 45.7 g, 21 mm high under 100 kPa; Jinong 2 53.5 g, 20.0 mm;
     /// Jinong 3 38.3 g, 20.1 mm).
     Level,
