@@ -1866,6 +1866,15 @@ fn drive(
                 input_value
             );
         }
+        if let AnyRig::DirectShear(ds) = &ff {
+            // A level fill that strikes nothing did not reach the rim: the sample is lower than
+            // the box, which the user asked to be full.
+            if ds.fill == chufa_rigs::Fill::Level && get("struck_seeds") == 0.0 {
+                crate::outln!(
+                    "  note: the level fill struck no seed: the poured bed did not reach the rim (sample_height_mm is its loaded height; pour more with sample_mass_g)"
+                );
+            }
+        }
         let shear_dt = match &ff {
             AnyRig::DirectShear(ds) if ds.shear_dt() != ds.dt => {
                 format!(", shearing at {:.2e} s", ds.shear_dt())

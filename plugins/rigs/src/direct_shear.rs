@@ -150,7 +150,7 @@ const OUTPUTS: &[OutputSpec] = &[
     OutputSpec {
         key: "struck_seeds",
         unit: "1",
-        doc: "seeds a level fill struck off above the rim (0 for a given mass)",
+        doc: "seeds a level fill struck off above the rim (0 for a given mass, or a bed short of the rim)",
     },
     OutputSpec {
         key: "sample_height_mm",
