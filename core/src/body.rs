@@ -328,21 +328,95 @@ pub(crate) fn cayley(axis_times_angle: DVec3) -> DQuat {
 /// about one principal axis. The world-frame angular momentum is untouched (conserved exactly),
 /// energy is conserved to O(dt²) without drift; the tennis-racket instability is reproduced.
 pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
-    let mut q = q;
-    let mut lb = q.inverse() * l_world;
+    let lb = q.inverse() * l_world;
     let inv = DVec3::ONE / inertia;
-    let mut sub = |k: usize, h: f64| {
-        let theta = lb[k] * inv[k] * h;
-        let mut axis = DVec3::ZERO;
-        axis[k] = theta;
-        let r = cayley(axis);
-        q *= r;
-        lb = r.inverse() * lb;
-    };
-    sub(0, 0.5 * dt);
-    sub(1, 0.5 * dt);
-    sub(2, dt);
-    sub(1, 0.5 * dt);
-    sub(0, 0.5 * dt);
-    q.normalize()
+    let mut q = [q.x, q.y, q.z, q.w];
+    let mut lb = [lb.x, lb.y, lb.z];
+    // One rotation about principal axis k (i, j the next two, cyclically): the Cayley quaternion
+    // r = (t c along k, c), t = θ/2, c = 1/√(1 + t²), then q ← q r and Lb ← r⁻¹ Lb. Written out
+    // with r's two zero components dropped, which gives glam's `mul_quat` and `mul_vec3` bit
+    // for bit (each dropped term adds a signed zero to a sum; no other operation or order
+    // changes) at about half the work: this was a quarter of a 9-sphere direct shear's time.
+    #[inline(always)]
+    fn sub(q: &mut [f64; 4], lb: &mut [f64; 3], [k, i, j]: [usize; 3], inv_k: f64, h: f64) {
+        let t = 0.5 * (lb[k] * inv_k * h);
+        let c = 1.0 / libm::sqrt(1.0 + t * t);
+        let s = t * c;
+        let (qi, qj, qk, qw) = (q[i], q[j], q[k], q[3]);
+        q[i] = qi * c + qj * s;
+        q[j] = qj * c - qi * s;
+        q[k] = qw * s + qk * c;
+        q[3] = qw * c - qk * s;
+        let (vi, vj, vk) = (lb[i], lb[j], lb[k]);
+        let a = c * c - s * s;
+        let c2 = c * 2.0;
+        let d2 = -(vk * s) * 2.0;
+        lb[k] = vk * a + (-s) * d2;
+        lb[i] = vi * a + (vj * s) * c2;
+        lb[j] = vj * a - (s * vi) * c2;
+    }
+    const X: [usize; 3] = [0, 1, 2];
+    const Y: [usize; 3] = [1, 2, 0];
+    const Z: [usize; 3] = [2, 0, 1];
+    sub(&mut q, &mut lb, X, inv.x, 0.5 * dt);
+    sub(&mut q, &mut lb, Y, inv.y, 0.5 * dt);
+    sub(&mut q, &mut lb, Z, inv.z, dt);
+    sub(&mut q, &mut lb, Y, inv.y, 0.5 * dt);
+    sub(&mut q, &mut lb, X, inv.x, 0.5 * dt);
+    DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The splitting as first written, through glam's general quaternion products: the
+    /// specialised [`rotate_free`] must reproduce it exactly, or every multi-sphere run's
+    /// numbers would silently change.
+    fn rotate_free_reference(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
+        let mut q = q;
+        let mut lb = q.inverse() * l_world;
+        let inv = DVec3::ONE / inertia;
+        let mut sub = |k: usize, h: f64| {
+            let mut axis = DVec3::ZERO;
+            axis[k] = lb[k] * inv[k] * h;
+            let r = cayley(axis);
+            q *= r;
+            lb = r.inverse() * lb;
+        };
+        sub(0, 0.5 * dt);
+        sub(1, 0.5 * dt);
+        sub(2, dt);
+        sub(1, 0.5 * dt);
+        sub(0, 0.5 * dt);
+        q.normalize()
+    }
+
+    #[test]
+    fn specialised_splitting_equals_the_general_products_exactly() {
+        // A fixed LCG: the same 20,000 bodies every run, spanning orientations, momenta of
+        // either sign over six decades, and inertias as anisotropic as a 7-sphere seed's.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let q = DQuat::from_xyzw(next() - 0.5, next() - 0.5, next() - 0.5, next() - 0.5)
+                .normalize();
+            let scale = 10f64.powf(-9.0 + 6.0 * next());
+            let l = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * scale;
+            let inertia = DVec3::new(1.0 + next(), 1.0 + 2.0 * next(), 1.0 + 4.0 * next()) * 1e-9;
+            let dt = 1e-6 * (0.1 + 10.0 * next());
+            let a = rotate_free(q, l, inertia, dt);
+            let b = rotate_free_reference(q, l, inertia, dt);
+            // `==` and not `to_bits`: a dropped term may only flip the sign of a zero.
+            assert!(
+                a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w,
+                "{a:?} != {b:?} for q {q:?}, L {l:?}, I {inertia:?}, dt {dt}"
+            );
+        }
+    }
 }
