@@ -716,6 +716,14 @@ fn fit(
                 bi = sims.len() - 1;
             }
         }
+        // A surrogate drawn through a probe far out on a steep response can put its minimum
+        // where the simulation is worse than the base itself (equivalent spheres, Table 6's
+        // Jinong 1: cohesion 175,000 J/m3 simulated at chi2 133.9 against the base's 17.0). The
+        // candidate is then fitted where it stands, at the base, rather than reported with a
+        // negative explained fraction.
+        if sims[bi].2 > chi0 {
+            bi = 0;
+        }
         vec![half]
     } else {
         let p = params.len();
