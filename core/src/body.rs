@@ -403,10 +403,37 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
+        // Exact zeros (where a dropped term's signed zero could show) and quarter turns first.
+        let h = core::f64::consts::FRAC_1_SQRT_2;
+        let mut cases: heapless::Vec<(DQuat, DVec3), 16> = heapless::Vec::new();
+        for q in [
+            DQuat::IDENTITY,
+            DQuat::from_xyzw(h, 0.0, 0.0, h),
+            DQuat::from_xyzw(0.0, h, 0.0, h),
+            DQuat::from_xyzw(0.0, 0.0, h, h),
+        ] {
+            for l in [
+                DVec3::ZERO,
+                DVec3::X * 1e-7,
+                DVec3::Y * -1e-7,
+                DVec3::Z * 1e-7,
+            ] {
+                let _ = cases.push((q, l));
+            }
+        }
+        for (q, l) in cases {
+            let inertia = DVec3::new(1.0, 2.0, 4.0) * 1e-9;
+            let a = rotate_free(q, l, inertia, 1e-5);
+            let b = rotate_free_reference(q, l, inertia, 1e-5);
+            assert!(
+                a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w,
+                "{a:?} != {b:?} for q {q:?}, L {l:?}"
+            );
+        }
         for _ in 0..20_000 {
             let q = DQuat::from_xyzw(next() - 0.5, next() - 0.5, next() - 0.5, next() - 0.5)
                 .normalize();
-            let scale = 10f64.powf(-9.0 + 6.0 * next());
+            let scale = libm::pow(10.0, -9.0 + 6.0 * next());
             let l = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * scale;
             let inertia = DVec3::new(1.0 + next(), 1.0 + 2.0 * next(), 1.0 + 4.0 * next()) * 1e-9;
             let dt = 1e-6 * (0.1 + 10.0 * next());

@@ -684,7 +684,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "g",
         default: "auto",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is the output sample_mass_g, and the resolved parameter is the mass poured before the strike)",
+        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is the output sample_mass_g, and the resolved parameter is the mass requested for the pour, before the strike)",
     },
     Spec {
         key: "max_rolling_creep",
@@ -1842,7 +1842,9 @@ fn drive(
             };
             let v = get(o.key);
             // Counts (struck seeds) and exact zeros read as integers, not "30.0000".
-            let v = if v.fract() == 0.0 && v.abs() < 1e15 {
+            let v = if v == 0.0 {
+                "0".to_string()
+            } else if v.fract() == 0.0 && v.abs() < 1e15 {
                 format!("{v:.0}")
             } else if v.abs() < 1e-3 {
                 format!("{v:.3e}")
@@ -1867,11 +1869,11 @@ fn drive(
             );
         }
         if let AnyRig::DirectShear(ds) = &ff {
-            // A level fill that strikes nothing did not reach the rim: the sample is lower than
-            // the box, which the user asked to be full.
+            // A level fill that strikes nothing may not have reached the rim: the sample may be
+            // lower than the box, which the user asked to be full.
             if ds.fill == chufa_rigs::Fill::Level && get("struck_seeds") == 0.0 {
                 crate::outln!(
-                    "  note: the level fill struck no seed: the poured bed did not reach the rim (sample_height_mm is its loaded height; pour more with sample_mass_g)"
+                    "  note: the level fill struck no seed: no seed was centred above the rim, so the bed may not reach it (sample_height_mm is its loaded height; a given sample_mass_g pours that mass without a strike)"
                 );
             }
         }

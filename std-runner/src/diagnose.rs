@@ -659,7 +659,7 @@ fn fit(
     // however common the seeds), so the fit is the minimum of a smooth surrogate — each row's
     // prediction a quadratic in x fitted through every simulated point — and the 95 % interval
     // is that surrogate's Δχ² ≤ 3.84 profile; the minimum is then simulated, and its χ² is the
-    // one reported. (The smallest χ² among noisy points would be biased low and its
+    // one reported (unless it is worse than the base's: then the base, below). (The smallest χ² among noisy points would be biased low and its
     // interval far too narrow.) Several parameters: the best simulated point and the probe
     // Jacobian's Fisher information — biased towards re-tuning, which makes the test harder
     // for an effect to pass.
@@ -721,8 +721,15 @@ fn fit(
         // Jinong 1: cohesion 175,000 J/m3 simulated at chi2 133.9 against the base's 17.0). The
         // candidate is then fitted where it stands, at the base, rather than reported with a
         // negative explained fraction.
+        // Its interval, drawn around the misleading minimum, then says nothing about the base.
         if sims[bi].2 > chi0 {
-            bi = 0;
+            return Ok(Fit {
+                x: sims[0].0.clone(),
+                chi2: chi0,
+                unc: vec![f64::INFINITY],
+                points: ctx.points - start,
+                trace: trace_of(params, &sims),
+            });
         }
         vec![half]
     } else {
@@ -744,8 +751,18 @@ fn fit(
             .collect()
     };
     let (xb, _, cb) = sims[bi].clone();
-    let trace = sims
-        .iter()
+    Ok(Fit {
+        x: xb,
+        chi2: cb,
+        unc,
+        points: ctx.points - start,
+        trace: trace_of(params, &sims),
+    })
+}
+
+/// Every simulated point of a fit with its χ² (the JSON `trace`).
+fn trace_of(params: &[Param], sims: &[Sim]) -> Vec<Value> {
+    sims.iter()
         .map(|(x, _, c)| {
             let v: BTreeMap<&str, f64> = params
                 .iter()
@@ -754,14 +771,7 @@ fn fit(
                 .collect();
             json!({"at": v, "chi2": c})
         })
-        .collect();
-    Ok(Fit {
-        x: xb,
-        chi2: cb,
-        unc,
-        points: ctx.points - start,
-        trace,
-    })
+        .collect()
 }
 
 fn varieties(meas: &[Measurement]) -> Vec<String> {

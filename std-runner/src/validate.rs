@@ -414,7 +414,9 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
             )
         })
         .collect();
-    let trend = if falls.is_empty() {
+    let trend = if curves[0].1.iter().any(|p| !p.1.is_finite()) {
+        " Some μs has no prediction, so the trend cannot be told.".to_string()
+    } else if falls.is_empty() {
         " Like EDEM's, chufa's trend rises at every step.".to_string()
     } else {
         format!(
@@ -423,7 +425,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
             if within {
                 "each step down is smaller than the pour-to-pour sd"
             } else {
-                "a step down larger than the pour-to-pour sd"
+                "at least one step down is larger than the pour-to-pour sd"
             }
         )
     };
