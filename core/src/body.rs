@@ -403,9 +403,19 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
+        // `==` and not `to_bits`: a dropped term may only flip the sign of a zero.
+        let check = |q: DQuat, l: DVec3, inertia: DVec3, dt: f64| {
+            let (a, b) = (
+                rotate_free(q, l, inertia, dt),
+                rotate_free_reference(q, l, inertia, dt),
+            );
+            assert!(
+                a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w,
+                "{a:?} != {b:?} for q {q:?}, L {l:?}, I {inertia:?}, dt {dt}"
+            );
+        };
         // Exact zeros (where a dropped term's signed zero could show) and quarter turns first.
         let h = core::f64::consts::FRAC_1_SQRT_2;
-        let mut cases: heapless::Vec<(DQuat, DVec3), 16> = heapless::Vec::new();
         for q in [
             DQuat::IDENTITY,
             DQuat::from_xyzw(h, 0.0, 0.0, h),
@@ -418,17 +428,8 @@ mod tests {
                 DVec3::Y * -1e-7,
                 DVec3::Z * 1e-7,
             ] {
-                let _ = cases.push((q, l));
+                check(q, l, DVec3::new(1.0, 2.0, 4.0) * 1e-9, 1e-5);
             }
-        }
-        for (q, l) in cases {
-            let inertia = DVec3::new(1.0, 2.0, 4.0) * 1e-9;
-            let a = rotate_free(q, l, inertia, 1e-5);
-            let b = rotate_free_reference(q, l, inertia, 1e-5);
-            assert!(
-                a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w,
-                "{a:?} != {b:?} for q {q:?}, L {l:?}"
-            );
         }
         for _ in 0..20_000 {
             let q = DQuat::from_xyzw(next() - 0.5, next() - 0.5, next() - 0.5, next() - 0.5)
@@ -437,13 +438,7 @@ mod tests {
             let l = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * scale;
             let inertia = DVec3::new(1.0 + next(), 1.0 + 2.0 * next(), 1.0 + 4.0 * next()) * 1e-9;
             let dt = 1e-6 * (0.1 + 10.0 * next());
-            let a = rotate_free(q, l, inertia, dt);
-            let b = rotate_free_reference(q, l, inertia, dt);
-            // `==` and not `to_bits`: a dropped term may only flip the sign of a zero.
-            assert!(
-                a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w,
-                "{a:?} != {b:?} for q {q:?}, L {l:?}, I {inertia:?}, dt {dt}"
-            );
+            check(q, l, inertia, dt);
         }
     }
 }

@@ -659,8 +659,8 @@ fn fit(
     // however common the seeds), so the fit is the minimum of a smooth surrogate — each row's
     // prediction a quadratic in x fitted through every simulated point — and the 95 % interval
     // is that surrogate's Δχ² ≤ 3.84 profile; the minimum is then simulated, and its χ² is the
-    // one reported (unless it is worse than the base's: then the base, below). (The smallest χ² among noisy points would be biased low and its
-    // interval far too narrow.) Several parameters: the best simulated point and the probe
+    // one reported (unless it is worse than the base's: then the base, below). (The smallest
+    // χ² among noisy points would be biased low and its interval far too narrow.) Several parameters: the best simulated point and the probe
     // Jacobian's Fisher information — biased towards re-tuning, which makes the test harder
     // for an effect to pass.
     let unc: Vec<f64> = if params.len() == 1 {
@@ -720,8 +720,8 @@ fn fit(
         // where the simulation is worse than the base itself (equivalent spheres, Table 6's
         // Jinong 1: cohesion 175,000 J/m3 simulated at chi2 133.9 against the base's 17.0). The
         // candidate is then fitted where it stands, at the base, rather than reported with a
-        // negative explained fraction.
-        // Its interval, drawn around the misleading minimum, then says nothing about the base.
+        // negative explained fraction, and without an interval (the surrogate's was drawn
+        // around the misleading minimum).
         if sims[bi].2 > chi0 {
             return Ok(Fit {
                 x: sims[0].0.clone(),

@@ -62,15 +62,15 @@ pub const LOAD_AVERAGE_S: f64 = 0.01;
 pub const DEFAULT_SOLID_FRACTION: f64 = 0.45;
 /// Seeds poured for [`Fill::Level`], as a solid fraction of the box volume: more than the shapes
 /// tried fill the box with once struck and loaded (Jinong 1 9-sphere seeds 45.7 g, a solid
-/// fraction of about 0.57; Jinong 3 38.3 g, about 0.54; Jinong 2's flat seeds 53.5 g, about 0.70, the
-/// closest, with 9 seeds struck), so the poured bed rises above the rim. A bed that does not
+/// fraction of about 0.57; Jinong 3 38.3 g, about 0.54; Jinong 2's flat seeds 53.5 g, about
+/// 0.70, the closest, with 9 seeds struck), so the poured bed rises above the rim. A bed that does not
 /// reach it strikes nothing: `struck_seeds` = 0 says so, and `sample_height_mm` how high it
 /// loaded.
 pub const LEVEL_FILL_SOLID_FRACTION: f64 = 0.75;
 /// Rolling creep number ([`DirectShear::rolling_creep_number`]) the fast profile's shear may
 /// always reach. Equivalent spheres of Jinong 1 at 100 kPa (8 mm, six pours each, the earlier
-/// 45 % mass fill, peak/residual kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4, C = 2.7 56.0/44.2, C = 2.0 61.8/51.7,
-/// C = 1.3 74.6/58.5, C = 0.44 67.7/57.5, and the paper profile (C = 1.0) 72.6/64.7: the
+/// 45 % mass fill, peak/residual kPa): C = 4.0 (0.3 of the Rayleigh step) 44.2/27.4,
+/// C = 2.7 56.0/44.2, C = 2.0 61.8/51.7, C = 1.3 74.6/58.5, C = 0.44 67.7/57.5, and the paper profile (C = 1.0) 72.6/64.7: the
 /// strength falls steadily above C ≈ 1.3 and does not move beyond the noise below it.
 pub const MAX_ROLLING_CREEP: f64 = 1.0;
 /// The paper profile's time step over its shear speed, 5e-7 s / 0.002 m/s, s²/m. The rolling
@@ -98,7 +98,8 @@ const PLATE: usize = 5;
 pub enum Fill {
     /// As the paper's laboratory did ("evenly filled ... and the surface was smoothed"): pour
     /// [`LEVEL_FILL_SOLID_FRACTION`] of the box volume, and once the seeds rest (at the fixed
-    /// load time in the paper profile) strike off those whose centre lies above the rim. The mass left is an output, as the paper's was weighed
+    /// load time in the paper profile) strike off those whose centre lies above the rim. The
+    /// mass left is an output, as the paper's was weighed
     /// (Jinong 1 9-sphere seeds: 45.7 g, 21 mm high under 100 kPa; Jinong 2 53.5 g, 20.0 mm;
     /// Jinong 3 38.3 g, 20.1 mm).
     Level,
