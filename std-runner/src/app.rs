@@ -603,7 +603,7 @@ const BULK_MATERIALS: &[Spec] = &[
         unit: "J/m2",
         default: "0",
         kind: number(0.0, false, 1e4, false),
-        doc: "seed-seed work of adhesion (constant pull-off 3/2 pi G R*, simplified JKR; an effect the paper's model lacks)",
+        doc: "seed-seed work of adhesion (JKR's pull-off 3/2 pi G R* held constant while in contact; an effect the paper's model lacks)",
     },
     Spec {
         key: "seed_box.adhesion_j_m2",
@@ -611,6 +611,20 @@ const BULK_MATERIALS: &[Spec] = &[
         default: "0",
         kind: number(0.0, false, 1e4, false),
         doc: "seed-box work of adhesion",
+    },
+    Spec {
+        key: "seed_seed.jkr_surface_energy_j_m2",
+        unit: "J/m2",
+        default: "0",
+        kind: number(0.0, false, 1e4, false),
+        doc: "seed-seed surface energy of JKR adhesion (EDEM's Hertz-Mindlin with JKR: pull-off 3 pi gamma R*, contacts break at a gap; an effect the paper's model lacks)",
+    },
+    Spec {
+        key: "seed_box.jkr_surface_energy_j_m2",
+        unit: "J/m2",
+        default: "0",
+        kind: number(0.0, false, 1e4, false),
+        doc: "seed-box surface energy of JKR adhesion",
     },
     Spec {
         key: "seed_seed.bridge_volume_nl",
@@ -1541,18 +1555,38 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
 
 /// The contact model of a run: the paper's, with the effects its parameters switch on, and the
 /// plugins' effects after them.
+/// `table` and `largest_radius_m` bound how far JKR contacts reach.
 fn effects_model(
     p: &std::collections::BTreeMap<String, params::Param>,
+    table: &chufa_core::MaterialTable,
+    largest_radius_m: f64,
 ) -> (EffectsModel, crate::plugin::UserSlot) {
     (
-        builtin_effects(p),
+        builtin_effects(p, table, largest_radius_m),
         crate::plugin::UserSlot::from_params(|k| params::number(p, k)),
     )
 }
 
-fn builtin_effects(p: &std::collections::BTreeMap<String, params::Param>) -> EffectsModel {
+fn builtin_effects(
+    p: &std::collections::BTreeMap<String, params::Param>,
+    table: &chufa_core::MaterialTable,
+    largest_radius_m: f64,
+) -> EffectsModel {
     let n = |k: &str| params::number(p, k).unwrap_or(0.0);
+    // The softest pair breaks JKR contacts at the widest gap.
+    let k = table.len() as u8;
+    let softest = (0..k)
+        .flat_map(|a| (0..k).map(move |b| (a, b)))
+        .filter(|&(a, b)| table.interaction(a, b).is_some())
+        .map(|(a, b)| table.pair(a, b).e_star)
+        .fold(f64::INFINITY, f64::min);
     (
+        chufa_contact::Jkr::new(
+            n("seed_seed.jkr_surface_energy_j_m2"),
+            n("seed_box.jkr_surface_energy_j_m2"),
+            largest_radius_m,
+            softest,
+        ),
         chufa_contact::HertzMindlin,
         chufa_contact::ConstantTorque,
         chufa_contact::EpsdRolling {
@@ -1666,7 +1700,12 @@ fn drive(
         AnyRig::SeedMeter(m) => Some(m.suction()),
         _ => None,
     };
-    let model = effects_model(&req.params);
+    let table = ff
+        .materials()
+        .map_err(|e| BadInput(format!("materials: {e}")))?;
+    // No sphere of a clump is larger than the seed's mean equivalent diameter (its axes are
+    // within some tens of per cent of it): a bound for the JKR reach (which grows as R*^(1/3)).
+    let model = effects_model(&req.params, &table, d_eq);
     let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
         bar.update(w.step_count(), rig.max_steps(w), w.time());
         if let Some(every) = trace_every.filter(|&e| e > 0 && w.step_count() % e == 0) {

@@ -76,7 +76,7 @@ pub enum Presence {
 pub const EFFECTS: &[EffectDef] = &[
     EffectDef {
         name: "adhesion",
-        doc: "seed-seed adhesion of constant pull-off 3/2 pi Gamma R* (simplified JKR), J/m2",
+        doc: "seed-seed adhesion of constant pull-off 3/2 pi Gamma R* while in contact, J/m2",
         keys: &["seed_seed.adhesion_j_m2"],
         lo: 0.0,
         hi: 5000.0,
@@ -90,6 +90,15 @@ pub const EFFECTS: &[EffectDef] = &[
         lo: 0.0,
         hi: 1e8,
         probe: 1e6,
+        presence: Presence::ZeroIsAbsent,
+    },
+    EffectDef {
+        name: "jkr",
+        doc: "seed-seed JKR adhesion (EDEM's Hertz-Mindlin with JKR, surface energy gamma; pull-off 3 pi gamma R*), J/m2",
+        keys: &["seed_seed.jkr_surface_energy_j_m2"],
+        lo: 0.0,
+        hi: 2500.0,
+        probe: 150.0,
         presence: Presence::ZeroIsAbsent,
     },
     EffectDef {

@@ -146,7 +146,7 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let d = dir();
     let t = shear_template(&d);
-    // Adhesion (simplified JKR, 400 J/m², a pull-off of 5.6 N between two mean seeds): the
+    // Adhesion (constant pull-off, 400 J/m², a pull-off of 5.6 N between two mean seeds): the
     // poured sample stays loose at low stress (25.4 against 21.5 mm at 25 kPa) and gains
     // strength at 25–100 kPa; raising the friction steepens the whole locus instead, and
     // linear cohesion (∝ overlap) acts mostly at high stress.

@@ -2,7 +2,8 @@
 
 use chufa::HeapStorage;
 use chufa_contact::{
-    ConstantAdhesion, ConstantTorque, Epsd, EpsdRolling, HertzMindlin, LinearCohesion, LiquidBridge,
+    ConstantAdhesion, ConstantTorque, Epsd, EpsdRolling, HertzMindlin, Jkr, LinearCohesion,
+    LiquidBridge,
 };
 use chufa_core::glam::DVec3;
 use chufa_core::{BodyDesc, Clump, ContactModel, MaterialTable, Wall, World};
@@ -201,6 +202,145 @@ fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_sl
     // Without the bridge it leaves at v0 exactly (nothing acts at a positive gap).
     let off = leave_wall(&LiquidBridge::water(0.0, 0.0), v0).unwrap();
     assert_eq!(off, v0);
+}
+
+/// JKR's force and overlap as functions of x = √a for surface energy `gamma` on the plane
+/// (R* = R), written out here apart from the plugin: (F(x), δ(x), dδ/dx).
+fn jkr_curve(gamma: f64, e_star: f64) -> impl Fn(f64) -> (f64, f64, f64) {
+    let pi = std::f64::consts::PI;
+    let c = 2.0 * (pi * gamma / e_star).sqrt();
+    move |x: f64| {
+        let x3 = x.powi(3);
+        (
+            4.0 * e_star * x3 * x3 / (3.0 * R) - 4.0 * (pi * gamma * e_star).sqrt() * x3,
+            x3 * x / R - c * x,
+            4.0 * x3 / R - c,
+        )
+    }
+}
+
+#[test]
+fn jkr_sphere_rests_at_the_closed_form_overlap() {
+    // At rest the JKR force carries the weight: 4E*a³/(3R) − 4√(πγE*) a^{3/2} = m g, with
+    // δ = a²/R − 2√(πγa/E*). Solved by bisection in x = √a above the force minimum; 0.1 % as
+    // for the other effects.
+    let gamma = 20.0;
+    let (e_star, mg) = e_star_and_weight();
+    let curve = jkr_curve(gamma, e_star);
+    let x_min = (9.0 * std::f64::consts::PI * gamma * R * R / (4.0 * e_star)).powf(1.0 / 6.0);
+    let (mut lo, mut hi) = (x_min, (0.5 * R).sqrt());
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if curve(mid).0 < mg {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let want = curve(0.5 * (lo + hi)).1;
+    let model = (Jkr::new(0.0, gamma, R, e_star), HertzMindlin);
+    let overlap = resting_overlap(&model);
+    assert!(
+        (overlap - want).abs() < 1e-3 * want,
+        "overlap {overlap}, closed form {want}"
+    );
+    // The adhesion dominates the weight, and the overlap differs from Hertz's under the weight
+    // alone by a large factor, so the check has teeth.
+    assert!(Jkr::pull_off_force_n(gamma, R) > 100.0 * mg);
+    let hertz = (3.0 * mg / (4.0 * e_star * R.sqrt())).powf(2.0 / 3.0);
+    assert!(want > 3.0 * hertz, "{want} vs {hertz}");
+}
+
+/// A ball of the seed material without damping (e = 1) or gravity, its centre at `gap` above
+/// touching the plane (negative: overlapping), moving up at `vz`, under JKR of surface energy
+/// `gamma`: its upward speed once it is 1.5 break gaps clear, or None if it turned back while
+/// in reach. Checks on the way that nothing acts before the first touch.
+fn jkr_ball(gamma: f64, gap: f64, vz: f64) -> Option<f64> {
+    let mut s = storage(1, 1);
+    let table = one_material(1.0, 0.5, 0.0);
+    let e_star = table.pair(0, 0).e_star;
+    let model = (Jkr::new(0.0, gamma, R, e_star), HertzMindlin);
+    let clear = 1.5 * Jkr::break_gap_m(gamma, R, e_star);
+    let v = DVec3::new(0.0, 0.0, vz);
+    let mut w = ball_on_plane(&mut s, table, 1e-8, 0.0, R + gap, v, DVec3::ZERO);
+    let mut touched = gap <= 0.0;
+    let mut went_up = vz > 0.0;
+    for _ in 0..2_000_000 {
+        w.step(&model, &mut ()).unwrap();
+        let b = w.bodies()[0];
+        let g = b.position.z - R;
+        touched |= g <= 0.0;
+        if !touched {
+            assert_eq!(b.velocity.z, vz, "a force before touching, at gap {g}");
+        }
+        went_up |= b.velocity.z > 0.0;
+        if g > clear && b.velocity.z > 0.0 {
+            return Some(b.velocity.z);
+        }
+        if went_up && b.velocity.z < 0.0 {
+            return None;
+        }
+    }
+    panic!("neither left nor came back");
+}
+
+#[test]
+fn jkr_takes_its_separation_energy_and_its_hysteresis_loop_from_a_ball() {
+    // Without damping, JKR is conservative along its curve; what a ball loses is the work
+    // against the tension beyond the point it started from. From the zero-load overlap
+    // (F = 0, x0³ = 3R√(πγ/E*)) out to the break gap: W = ∫ −F dδ over x0 → x_c; on an impact
+    // from a gap (no force on the way in), the loop between touching (x = (cR)^{1/3}) and the
+    // break. Both by Simpson in x (20 000 intervals, exact far below the bound). Bound 0.1 %
+    // on the final speed (measured 1e-5 and 4e-5): the ball's last step before the break is
+    // v dt ≈ 1e-8 m, 5e-4 of the 21 µm break gap, where the force jumps from −5/9 F_c to 0.
+    let gamma = 100.0;
+    let (e_star, _) = e_star_and_weight();
+    let curve = jkr_curve(gamma, e_star);
+    let pi = std::f64::consts::PI;
+    let c = 2.0 * (pi * gamma / e_star).sqrt();
+    let xc = (0.25 * c * R).cbrt();
+    let work = |from: f64| {
+        let n = 20_000;
+        let h = (from - xc) / n as f64;
+        let f = |x: f64| {
+            let (force, _, slope) = curve(x);
+            -force * slope
+        };
+        let mut s = f(xc) + f(from);
+        for k in 1..n {
+            s += if k % 2 == 1 { 4.0 } else { 2.0 } * f(xc + k as f64 * h);
+        }
+        s * h / 3.0
+    };
+    let m = Clump::<1>::sphere(R, RHO, 0).mass;
+    // Leaving from rest at zero load.
+    let x0 = (3.0 * R * (pi * gamma / e_star).sqrt()).cbrt();
+    assert!(curve(x0).0.abs() < 1e-9 * Jkr::pull_off_force_n(gamma, R));
+    let vc = (2.0 * work(x0) / m).sqrt();
+    let v0 = 1.2 * vc;
+    let want = (v0 * v0 - vc * vc).sqrt();
+    let got = jkr_ball(gamma, -curve(x0).1, v0).expect("the ball must leave");
+    assert!(
+        (got - want).abs() < 1e-3 * want,
+        "left at {got}, closed form {want}"
+    );
+    assert!(
+        jkr_ball(gamma, -curve(x0).1, 0.9 * vc).is_none(),
+        "a slower ball is held"
+    );
+    // An impact from half the break gap away: the ball comes in at v_in and leaves with
+    // √(v_in² − 2 W_loop / m).
+    let loop_v = (2.0 * work((c * R).cbrt()) / m).sqrt();
+    let v_in = 1.5 * loop_v;
+    let gap = 0.5 * Jkr::break_gap_m(gamma, R, e_star);
+    let want = (v_in * v_in - loop_v * loop_v).sqrt();
+    let got = jkr_ball(gamma, gap, -v_in).expect("the ball must rebound");
+    assert!(
+        (got - want).abs() < 1e-3 * want,
+        "rebound at {got}, closed form {want}"
+    );
+    // The loop is a real loss: the rebound is well below the e = 1 impact's v_in.
+    assert!(got < 0.8 * v_in, "{got} vs {v_in}");
 }
 
 /// A ball rolling on a plane at 0.2 m/s for 0.1 s under `model` with the table's rolling

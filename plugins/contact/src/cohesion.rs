@@ -52,9 +52,11 @@ impl ContactModel for LinearCohesion {
 }
 
 /// Adhesion of constant strength while in contact: the JKR pull-off force F = 3/2 π Γ R*
-/// (Γ the work of adhesion, J/m²; "simplified JKR"). Unlike [`LinearCohesion`] it does not grow
-/// with the overlap, so in a shear test it lifts the yield locus by an intercept instead of
-/// steepening it: the signature of true cohesion.
+/// (Γ the work of adhesion, J/m²) held at every overlap, a cheap stand-in for [`crate::Jkr`],
+/// whose pull at touching is 8/9 of it (with Γ = 2γ). (Earlier docs called it "simplified
+/// JKR"; LIGGGHTS' `sjkr` is the k·A law of [`LinearCohesion`].) Unlike [`LinearCohesion`] it
+/// does not grow with the overlap, so in a shear test it lifts the yield locus by an intercept
+/// instead of steepening it: the signature of true cohesion.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ConstantAdhesion {
     /// Work of adhesion of particle–particle contacts, J/m² (0: off).

@@ -7,7 +7,8 @@
 //! - [`Epsd`]: elastic–plastic spring–dashpot rolling resistance (Ai et al. 2011, model type C).
 //! - [`PerPairRolling`]: picks one of the two per material pair.
 //! - [`EpsdRolling`]: EPSD with its own μr, beside or instead of the constant torque.
-//! - [`LinearCohesion`] (EDEM's linear cohesion), [`ConstantAdhesion`] (simplified JKR) and
+//! - [`LinearCohesion`] (EDEM's linear cohesion), [`Jkr`] (JKR adhesion in EDEM's form),
+//!   [`ConstantAdhesion`] (JKR's pull-off force held constant while in contact) and
 //!   [`LiquidBridge`] (capillary bridges, Willett et al. 2000): effects the paper's model lacks.
 //! - [`materials`]: the paper's materials and pair values.
 //!
@@ -16,10 +17,12 @@
 
 pub mod bridge;
 pub mod cohesion;
+pub mod jkr;
 pub mod materials;
 
 pub use bridge::LiquidBridge;
 pub use cohesion::{ConstantAdhesion, LinearCohesion};
+pub use jkr::{Jkr, JkrContact};
 
 use chufa_core::glam::DVec3;
 use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, History, PairParams};
@@ -316,6 +319,7 @@ pub type PaperModel = (HertzMindlin, ConstantTorque);
 /// The paper's model with the effects chufa can switch on at run time (all off by default, when
 /// it computes exactly what [`PaperModel`] does).
 pub type EffectsModel = (
+    Jkr,
     HertzMindlin,
     ConstantTorque,
     EpsdRolling,
