@@ -132,6 +132,8 @@ pub struct History {
     /// Rolling spring moment (elastic–plastic rolling models), N m. Kept in the tangent plane.
     pub rolling: DVec3,
     /// Free slots for plugins (e.g. a bond state or the maximum overlap of a plastic model).
+    /// Plugins composed in one model share them: `chufa_contact::Jkr` owns `extra[0]` (so a
+    /// plugin run beside it in the runner's `EffectsModel` should use `extra[1]`).
     pub extra: [f64; 2],
 }
 

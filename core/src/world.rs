@@ -224,7 +224,7 @@ impl SphereAux {
 /// workstation). Capacities: bodies, spheres (and `aux`), pairs (two buffers, swapped at each
 /// rebuild), wall pairs (likewise), grid cells (`cells.len() - 1` cells). `pair_results`,
 /// `pair_active` and `cross` are needed only to step with a parallel
-/// [`Executor`](crate::Executor) and may be empty otherwise.
+/// [`Executor`] and may be empty otherwise.
 pub struct Buffers<'a> {
     /// Bodies.
     pub bodies: &'a mut [Body],

@@ -1703,8 +1703,9 @@ fn drive(
     let table = ff
         .materials()
         .map_err(|e| BadInput(format!("materials: {e}")))?;
-    // No sphere of a clump is larger than the seed's mean equivalent diameter (its axes are
-    // within some tens of per cent of it): a bound for the JKR reach (which grows as R*^(1/3)).
+    // The seed's mean equivalent *diameter* as the largest radius, on purpose: no sphere of a
+    // clump comes near it (the axes are within some tens of per cent of d_eq), and the JKR
+    // reach grows only as R*^(1/3), so the bound lists pairs 26 % further out than needed.
     let model = effects_model(&req.params, &table, d_eq);
     let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
         bar.update(w.step_count(), rig.max_steps(w), w.time());

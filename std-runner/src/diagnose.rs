@@ -97,7 +97,9 @@ pub const EFFECTS: &[EffectDef] = &[
         doc: "seed-seed JKR adhesion (EDEM's Hertz-Mindlin with JKR, surface energy gamma; pull-off 3 pi gamma R*), J/m2",
         keys: &["seed_seed.jkr_surface_energy_j_m2"],
         lo: 0.0,
-        hi: 2500.0,
+        // Γ = 2γ up to 2000 J/m²: the zero-load contact of 9 mm seeds (E* ≈ 275 MPa) is then
+        // some 10 % of R* deep, the edge of small-strain contact mechanics.
+        hi: 1000.0,
         probe: 150.0,
         presence: Presence::ZeroIsAbsent,
     },

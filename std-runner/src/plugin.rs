@@ -7,7 +7,9 @@
 //! bevy's `App::add_plugins` builds an application. Every rig that takes the built-in effects
 //! then takes `--set KEY=VALUE` for the new one (0, the default, switches it off and costs one
 //! branch per contact), `chufa rigs` lists it, models and measurements may use it, and
-//! `chufa diagnose` offers it as a candidate like the built-in ones.
+//! `chufa diagnose` offers it as a candidate like the built-in ones. An effect that keeps state
+//! per contact uses `History::extra[1]`: the built-in JKR (`chufa_contact::Jkr`) owns
+//! `extra[0]` of the same history.
 //!
 //! A complete toy effect, a constant extra pull between touching seeds:
 //! ```no_run

@@ -54,8 +54,9 @@ impl ContactModel for LinearCohesion {
 /// Adhesion of constant strength while in contact: the JKR pull-off force F = 3/2 π Γ R*
 /// (Γ the work of adhesion, J/m²) held at every overlap, a cheap stand-in for [`crate::Jkr`],
 /// whose pull at touching is 8/9 of it (with Γ = 2γ). (Earlier docs called it "simplified
-/// JKR"; LIGGGHTS' `sjkr` is the k·A law of [`LinearCohesion`].) Unlike [`LinearCohesion`] it
-/// does not grow with the overlap, so in a shear test it lifts the yield locus by an intercept
+/// JKR"; LIGGGHTS' `sjkr` is a k·A law like [`LinearCohesion`]'s, though with the overlap area
+/// 2πR*δ for A, so k values do not carry over.) Unlike [`LinearCohesion`] it does not grow
+/// with the overlap, so in a shear test it lifts the yield locus by an intercept
 /// instead of steepening it: the signature of true cohesion.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ConstantAdhesion {

@@ -24,21 +24,24 @@
 //! Placed *before* [`crate::HertzMindlin`] in a tuple, it turns Hertz's elastic force into JKR's
 //! (it adds F_JKR − F_Hertz) and the contact pressure that friction and rolling friction refer to
 //! into the repulsive part 4 E* a³ / (3 R*), as EDEM does; damping and the tangential spring stay
-//! Hertz–Mindlin's. In tension beyond touching (δ < 0) Hertz–Mindlin adds nothing, so the contact
-//! carries its JKR pull and no friction.
+//! Hertz–Mindlin's. A simplification, stated: at a gap (δ < 0) Hertz–Mindlin adds nothing, so an
+//! attached contact there carries its JKR pull alone, without damping, sliding or rolling
+//! friction, and its tangential spring restarts when it next overlaps. The friction cap therefore
+//! jumps at δ = 0, from μ · 16/9 F_c just inside (the repulsive part at touching) to 0 outside.
+//!
+//! The plugin owns `History::extra[0]` (its "touched" flag); a plugin composed with it must use
+//! other slots.
 
 use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, History, PairParams};
 
-/// JKR adhesion with separate surface energies for seed–seed and seed–wall contacts.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// JKR adhesion with separate surface energies for seed–seed and seed–wall contacts. Built by
+/// [`Jkr::new`], which sets how far beyond touching the core must keep contacts: a range below
+/// some pair's break gap would open its contacts early.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jkr {
-    /// Surface energy γ of particle–particle contacts, J/m² (0: off).
-    pub particle_j_m2: f64,
-    /// Surface energy γ of particle–wall contacts, J/m² (0: off).
-    pub wall_j_m2: f64,
-    /// How far beyond touching contacts are kept, m: at least the largest break gap of any
-    /// pair ([`Jkr::new`] computes it), or contacts open early.
-    pub range_m: f64,
+    particle_j_m2: f64,
+    wall_j_m2: f64,
+    range_m: f64,
 }
 
 /// The contact radius and force of a JKR contact, from [`Jkr::contact`].
@@ -53,8 +56,9 @@ pub struct JkrContact {
 }
 
 impl Jkr {
-    /// JKR with the given surface energies, its range set from the largest equivalent radius
-    /// (a sphere on a wall: the largest sphere's radius) and the smallest E* of the pair table.
+    /// JKR with the given surface energies γ (J/m², 0: off), its range set from the largest
+    /// equivalent radius (a sphere on a wall: the largest sphere's radius; an upper bound is
+    /// safe, the range grows as its cube root) and the smallest E* of the pair table.
     pub fn new(
         particle_j_m2: f64,
         wall_j_m2: f64,
@@ -74,6 +78,21 @@ impl Jkr {
         }
     }
 
+    /// Surface energy of particle–particle contacts, J/m².
+    pub fn particle_j_m2(&self) -> f64 {
+        self.particle_j_m2
+    }
+
+    /// Surface energy of particle–wall contacts, J/m².
+    pub fn wall_j_m2(&self) -> f64 {
+        self.wall_j_m2
+    }
+
+    /// How far beyond touching contacts are kept, m: the largest break gap.
+    pub fn range_m(&self) -> f64 {
+        self.range_m
+    }
+
     /// The largest tension a contact carries, F_c = 3 π γ R*, N.
     pub fn pull_off_force_n(gamma: f64, r_eff: f64) -> f64 {
         3.0 * core::f64::consts::PI * gamma * r_eff
@@ -89,18 +108,19 @@ impl Jkr {
     /// The contact at overlap `delta` on the stable branch, or `None` below the break gap.
     ///
     /// Solved in x = √a, where δ(x) = x⁴/R* − c x (c = 2 √(πγ/E*)) is convex: Newton's method
-    /// started above the root falls onto it monotonically. The start ((R*δ)^{1/4} +
-    /// (cR*)^{1/3}, or (cR*)^{1/3} for δ < 0) lies above the root: with u = (R*δ)^{1/4},
-    /// v = (cR*)^{1/3}, (u+v)⁴/R* − c(u+v) − δ ≥ u (4v³/R* − c) = 3cu ≥ 0.
+    /// started above the stable root falls onto it monotonically. The start ((R*δ)^{1/4} +
+    /// (cR*)^{1/3}, or (cR*)^{1/3} for δ < 0) lies above the stable branch's end
+    /// x_c = (cR*/4)^{1/3} and above the root: with u = (R*δ)^{1/4}, v = (cR*)^{1/3},
+    /// (u+v)⁴/R* − c(u+v) − δ ≥ u (4v³/R* − c) = 3cu ≥ 0. The break is tested against
+    /// [`Jkr::break_gap_m`] itself, so that a contact at exactly that gap still exists.
     pub fn contact(gamma: f64, r_eff: f64, e_star: f64, delta: f64) -> Option<JkrContact> {
         let pi = core::f64::consts::PI;
         let c = 2.0 * libm::sqrt(pi * gamma / e_star);
         let inv_r = 1.0 / r_eff;
-        let xc = libm::cbrt(0.25 * c * r_eff); // end of the stable branch, dδ/dx = 0
-        let delta_c = xc * xc * xc * xc * inv_r - c * xc;
-        if delta < delta_c {
+        if delta < -Self::break_gap_m(gamma, r_eff, e_star) {
             return None;
         }
+        let xc = libm::cbrt(0.25 * c * r_eff); // end of the stable branch, dδ/dx = 0
         let v = libm::cbrt(c * r_eff);
         let mut x = if delta > 0.0 {
             libm::sqrt(libm::sqrt(r_eff * delta)) + v
@@ -180,6 +200,7 @@ fn adhere(
         out.normal += jkr.force_n;
     }
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,9 +241,9 @@ mod tests {
             "{}",
             force(0.0)
         );
-        // At the break gap: −5/9 F_c. The root is double there, so the solver's x carries
-        // √(rounding) ≈ 1e-8 relative error; 1e-6 bounds it.
-        let at_break = force(-gap * (1.0 - 1e-12));
+        // At the break gap: −5/9 F_c. The root is double there (dδ/dx = 0), so rounding ε in δ
+        // moves x by √ε ≈ 1e-8 relative, and the force by about as much; 1e-6 bounds it.
+        let at_break = force(-gap);
         assert!((at_break + 5.0 / 9.0 * fc).abs() < 1e-6 * fc, "{at_break}");
         // Beyond it the contact is broken.
         assert!(Jkr::contact(GAMMA, R, E, -gap * (1.0 + 1e-9)).is_none());
@@ -247,8 +268,9 @@ mod tests {
             e_star: E,
             ..PairParams::default()
         };
+        assert_eq!(Jkr::new(0.0, 0.0, R, E).range_m(), 0.0);
         let gap = Jkr::break_gap_m(GAMMA, R, E);
-        assert_eq!(jkr.range_m, gap);
+        assert_eq!(jkr.range_m(), gap);
         let mut h = History::default();
         let at = |delta: f64, h: &mut History| {
             let g = ContactGeometry {
@@ -269,5 +291,41 @@ mod tests {
         // Broken beyond the gap, and not re-formed on the way back in.
         assert_eq!(at(-1.01 * gap, &mut h), 0.0);
         assert_eq!(at(-0.5 * gap, &mut h), 0.0);
+    }
+
+    #[test]
+    fn friction_is_capped_on_the_repulsive_part_before_hertz_mindlin() {
+        // Composed (Jkr, HertzMindlin) on a sliding contact: the normal force is JKR's and the
+        // Coulomb cap μ times the repulsive part 4E*a³/(3R*) (EDEM's rule), not μ times the
+        // Hertz force of the overlap. Rounding only: 1e-12.
+        use chufa_core::{Interaction, Material};
+        let m = Material::new(2.0 * E * (1.0 - 0.16), 0.4, 1300.0).unwrap();
+        let p = PairParams::new(&m, &m, &Interaction::new(0.5, 0.01, 0.0).unwrap());
+        assert!((p.e_star - E).abs() < 1e-6 * E);
+        let delta = 0.2 * Jkr::break_gap_m(GAMMA, R, p.e_star);
+        let g = ContactGeometry {
+            overlap: delta,
+            eff_radius: R,
+            rel_velocity: chufa_core::glam::DVec3::X,
+            ..ContactGeometry::default()
+        };
+        let model = (Jkr::new(GAMMA, 0.0, R, p.e_star), crate::HertzMindlin);
+        let mut out = ContactForce::default();
+        model.force(&g, &p, &mut History::default(), &mut out);
+        let jkr = Jkr::contact(GAMMA, R, p.e_star, delta).unwrap();
+        assert!((out.normal - jkr.force_n).abs() < 1e-12 * jkr.repulsive_n);
+        assert!((out.pressure - jkr.repulsive_n).abs() < 1e-12 * jkr.repulsive_n);
+        let slide = out.tangential.length();
+        assert!(
+            (slide - 0.01 * jkr.repulsive_n).abs() < 1e-12 * slide,
+            "{slide}"
+        );
+        // The repulsive part is several times the Hertz force here, so the check has teeth.
+        let hertz = 4.0 / 3.0 * p.e_star * libm::sqrt(R * delta) * delta;
+        assert!(
+            jkr.repulsive_n > 3.0 * hertz,
+            "{} vs {hertz}",
+            jkr.repulsive_n
+        );
     }
 }
