@@ -100,9 +100,16 @@ impl Jkr {
 
     /// The gap at which a contact breaks, |δ_c| = 3/4 (π² (2γ)² R* / E*²)^{1/3}, m.
     pub fn break_gap_m(gamma: f64, r_eff: f64, e_star: f64) -> f64 {
-        let w = 2.0 * gamma;
-        let pi = core::f64::consts::PI;
-        0.75 * libm::cbrt(pi * pi * w * w * r_eff / (e_star * e_star))
+        let (c, xc) = Self::branch(gamma, r_eff, e_star);
+        0.75 * c * xc
+    }
+
+    /// c = 2 √(πγ/E*) of δ(x) = x⁴/R* − c x, and the stable branch's end x_c = (cR*/4)^{1/3},
+    /// where dδ/dx = 0 and δ = −3/4 c x_c (the closed form above). [`Jkr::contact`] tests the
+    /// break with these same numbers, so a contact at exactly [`Jkr::break_gap_m`] exists.
+    fn branch(gamma: f64, r_eff: f64, e_star: f64) -> (f64, f64) {
+        let c = 2.0 * libm::sqrt(core::f64::consts::PI * gamma / e_star);
+        (c, libm::cbrt(0.25 * c * r_eff))
     }
 
     /// The contact at overlap `delta` on the stable branch, or `None` below the break gap.
@@ -111,16 +118,14 @@ impl Jkr {
     /// started above the stable root falls onto it monotonically. The start ((R*δ)^{1/4} +
     /// (cR*)^{1/3}, or (cR*)^{1/3} for δ < 0) lies above the stable branch's end
     /// x_c = (cR*/4)^{1/3} and above the root: with u = (R*δ)^{1/4}, v = (cR*)^{1/3},
-    /// (u+v)⁴/R* − c(u+v) − δ ≥ u (4v³/R* − c) = 3cu ≥ 0. The break is tested against
-    /// [`Jkr::break_gap_m`] itself, so that a contact at exactly that gap still exists.
+    /// (u+v)⁴/R* − c(u+v) − δ ≥ u (4v³/R* − c) = 3cu ≥ 0.
     pub fn contact(gamma: f64, r_eff: f64, e_star: f64, delta: f64) -> Option<JkrContact> {
         let pi = core::f64::consts::PI;
-        let c = 2.0 * libm::sqrt(pi * gamma / e_star);
-        let inv_r = 1.0 / r_eff;
-        if delta < -Self::break_gap_m(gamma, r_eff, e_star) {
+        let (c, xc) = Self::branch(gamma, r_eff, e_star);
+        if delta < -0.75 * c * xc {
             return None;
         }
-        let xc = libm::cbrt(0.25 * c * r_eff); // end of the stable branch, dδ/dx = 0
+        let inv_r = 1.0 / r_eff;
         let v = libm::cbrt(c * r_eff);
         let mut x = if delta > 0.0 {
             libm::sqrt(libm::sqrt(r_eff * delta)) + v
@@ -235,6 +240,11 @@ mod tests {
     fn closed_forms_of_the_force_curve() {
         let fc = Jkr::pull_off_force_n(GAMMA, R);
         let gap = Jkr::break_gap_m(GAMMA, R, E);
+        // The break gap's closed form, 3/4 (π² Γ² R* / E*²)^{1/3} with Γ = 2γ (rounding: 1e-14).
+        let pi = core::f64::consts::PI;
+        let w = 2.0 * GAMMA;
+        let closed = 0.75 * libm::cbrt(pi * pi * w * w * R / (E * E));
+        assert!((gap - closed).abs() < 1e-14 * closed, "{gap} vs {closed}");
         // At touching: −8/9 F_c (rounding only: 1e-12).
         assert!(
             (force(0.0) + 8.0 / 9.0 * fc).abs() < 1e-12 * fc,
