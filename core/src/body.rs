@@ -328,15 +328,34 @@ pub(crate) fn cayley(axis_times_angle: DVec3) -> DQuat {
 /// about one principal axis. The world-frame angular momentum is untouched (conserved exactly),
 /// energy is conserved to O(dt²) without drift; the tennis-racket instability is reproduced.
 pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
-    let lb = q.inverse() * l_world;
-    let inv = DVec3::ONE / inertia;
-    let mut q = [q.x, q.y, q.z, q.w];
-    let mut lb = [lb.x, lb.y, lb.z];
+    rotate_free_lanes([q], [l_world], [inertia], dt)[0]
+}
+
+/// [`rotate_free`] of `L` bodies at once, bit for bit the same per body. The splitting is one
+/// chain of dependent roots and divisions per body, so a body at a time leaves the FPU waiting
+/// on latency; `L` independent chains interleaved fill those waits (a quarter of a 9-sphere
+/// direct shear's time was spent here).
+#[inline(always)]
+pub(crate) fn rotate_free_lanes<const L: usize>(
+    q: [DQuat; L],
+    l_world: [DVec3; L],
+    inertia: [DVec3; L],
+    dt: f64,
+) -> [DQuat; L] {
+    let mut qs = [[0.0; 4]; L];
+    let mut lbs = [[0.0; 3]; L];
+    let mut inv = [DVec3::ZERO; L];
+    for k in 0..L {
+        let lb = q[k].inverse() * l_world[k];
+        inv[k] = DVec3::ONE / inertia[k];
+        qs[k] = [q[k].x, q[k].y, q[k].z, q[k].w];
+        lbs[k] = [lb.x, lb.y, lb.z];
+    }
     // One rotation about principal axis k (i, j the next two, cyclically): the Cayley quaternion
     // r = (t c along k, c), t = θ/2, c = 1/√(1 + t²), then q ← q r and Lb ← r⁻¹ Lb. Written out
     // with r's two zero components dropped, which gives glam's `mul_quat` and `mul_vec3` bit
     // for bit (each dropped term adds a signed zero to a sum; no other operation or order
-    // changes) at about half the work: this was a quarter of a 9-sphere direct shear's time.
+    // changes) at about half the work.
     #[inline(always)]
     fn sub(q: &mut [f64; 4], lb: &mut [f64; 3], [k, i, j]: [usize; 3], inv_k: f64, h: f64) {
         let t = 0.5 * (lb[k] * inv_k * h);
@@ -358,12 +377,22 @@ pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> 
     const X: [usize; 3] = [0, 1, 2];
     const Y: [usize; 3] = [1, 2, 0];
     const Z: [usize; 3] = [2, 0, 1];
-    sub(&mut q, &mut lb, X, inv.x, 0.5 * dt);
-    sub(&mut q, &mut lb, Y, inv.y, 0.5 * dt);
-    sub(&mut q, &mut lb, Z, inv.z, dt);
-    sub(&mut q, &mut lb, Y, inv.y, 0.5 * dt);
-    sub(&mut q, &mut lb, X, inv.x, 0.5 * dt);
-    DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize()
+    for (axis, h) in [
+        (X, 0.5 * dt),
+        (Y, 0.5 * dt),
+        (Z, dt),
+        (Y, 0.5 * dt),
+        (X, 0.5 * dt),
+    ] {
+        for k in 0..L {
+            sub(&mut qs[k], &mut lbs[k], axis, inv[k][axis[0]], h);
+        }
+    }
+    let mut out = [DQuat::IDENTITY; L];
+    for k in 0..L {
+        out[k] = DQuat::from_xyzw(qs[k][0], qs[k][1], qs[k][2], qs[k][3]).normalize();
+    }
+    out
 }
 
 #[cfg(test)]
@@ -439,6 +468,45 @@ mod tests {
             let inertia = DVec3::new(1.0 + next(), 1.0 + 2.0 * next(), 1.0 + 4.0 * next()) * 1e-9;
             let dt = 1e-6 * (0.1 + 10.0 * next());
             check(q, l, inertia, dt);
+        }
+    }
+
+    /// Four bodies rotated together give each body's own rotation to the bit, whatever its
+    /// neighbours in the batch: `drift` batches anisotropic bodies, and a lane that read another
+    /// lane's state would change every multi-sphere result.
+    #[test]
+    fn batched_rotation_equals_one_body_at_a_time_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..5_000 {
+            let dt = 1e-6 * (0.1 + 10.0 * next());
+            let mut q = [DQuat::IDENTITY; 4];
+            let mut l = [DVec3::ZERO; 4];
+            let mut inertia = [DVec3::ONE; 4];
+            for k in 0..4 {
+                q[k] = DQuat::from_xyzw(next() - 0.5, next() - 0.5, next() - 0.5, next() - 0.5)
+                    .normalize();
+                // Momenta over six decades, so lanes differ in scale as a packing's bodies do.
+                l[k] = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5)
+                    * libm::pow(10.0, -9.0 + 6.0 * next());
+                inertia[k] =
+                    DVec3::new(1.0 + next(), 1.0 + 2.0 * next(), 1.0 + 4.0 * next()) * 1e-9;
+            }
+            let batch = rotate_free_lanes(q, l, inertia, dt);
+            for k in 0..4 {
+                let one = rotate_free(q[k], l[k], inertia[k], dt);
+                assert_eq!(
+                    batch[k].to_array().map(f64::to_bits),
+                    one.to_array().map(f64::to_bits),
+                    "lane {k}: {:?} != {one:?}",
+                    batch[k]
+                );
+            }
         }
     }
 }

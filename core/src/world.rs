@@ -13,7 +13,7 @@
 //!    depends on when the list was rebuilt.
 //! 5. Hooks add body forces; second half-kick.
 
-use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free};
+use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free, rotate_free_lanes};
 use crate::contact::{ContactForce, ContactGeometry, ContactModel, History, HookContext, Hooks};
 use crate::error::{Error, ParamError, Partner, StepError, check};
 use crate::exec::{Executor, MAX_TASKS};
@@ -1802,6 +1802,8 @@ impl<'a> World<'a> {
 
 /// Half-kick, drift and sphere placement of `bodies`, whose spheres are `spheres` (starting at
 /// sphere index `first`); returns the largest squared sphere displacement since the last build.
+/// Anisotropic bodies are rotated [`ROTATION_LANES`] at a time (bit for bit the same as one at a
+/// time) and placed once their batch is full.
 #[inline(always)]
 fn drift(
     bodies: &mut [Body],
@@ -1812,7 +1814,10 @@ fn drift(
     dt: f64,
 ) -> f64 {
     let mut max_disp2: f64 = 0.0;
-    for b in bodies {
+    let mut batch = [0usize; ROTATION_LANES];
+    let mut queued = 0;
+    for k in 0..bodies.len() {
+        let b = &mut bodies[k];
         match b.kind {
             BodyKind::Dynamic => {
                 b.velocity += (b.force * b.inv_mass + g) * (0.5 * dt);
@@ -1825,8 +1830,24 @@ fn drift(
                             (cayley(b.angular_velocity * dt) * b.orientation).normalize();
                     }
                 } else {
-                    b.orientation = rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
-                    b.angular_velocity = b.omega_from_momentum();
+                    batch[queued] = k;
+                    queued += 1;
+                    if queued == ROTATION_LANES {
+                        let rotated = rotate_free_lanes(
+                            batch.map(|k| bodies[k].orientation),
+                            batch.map(|k| bodies[k].angular_momentum),
+                            batch.map(|k| bodies[k].inertia),
+                            dt,
+                        );
+                        for (&k, q) in batch.iter().zip(rotated) {
+                            let b = &mut bodies[k];
+                            b.orientation = q;
+                            b.angular_velocity = b.omega_from_momentum();
+                            max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
+                        }
+                        queued = 0;
+                    }
+                    continue;
                 }
             }
             BodyKind::Kinematic => {
@@ -1836,18 +1857,44 @@ fn drift(
                 }
             }
         }
-        b.angular_speed = b.angular_velocity.length();
-        let range =
-            b.first_sphere as usize - first..(b.first_sphere + b.sphere_count) as usize - first;
-        for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
-            a.force = DVec3::ZERO;
-            a.torque = DVec3::ZERO;
-            s.position = if b.centred_sphere {
-                b.position
-            } else {
-                b.position + b.orientation * s.offset
-            };
-            max_disp2 = max_disp2.max((s.position - a.ref_position).length_squared());
+        max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
+    }
+    for &k in &batch[..queued] {
+        let b = &mut bodies[k];
+        b.orientation = rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
+        b.angular_velocity = b.omega_from_momentum();
+        max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
+    }
+    max_disp2
+}
+
+/// Anisotropic bodies rotated together in [`drift`]: four chains fill the latency of one.
+const ROTATION_LANES: usize = 4;
+
+/// The spheres of a drifted body placed, their accumulators zeroed; returns `max_disp2` raised
+/// to their largest squared displacement since the last build. (`if d > m`: the same result as
+/// `f64::max` for these non-negative values, NaN included, without its NaN test in the chain.)
+#[inline(always)]
+fn place_spheres(
+    b: &mut Body,
+    spheres: &mut [Sphere],
+    aux: &mut [SphereAux],
+    first: usize,
+    mut max_disp2: f64,
+) -> f64 {
+    b.angular_speed = b.angular_velocity.length();
+    let range = b.first_sphere as usize - first..(b.first_sphere + b.sphere_count) as usize - first;
+    for (s, a) in spheres[range.clone()].iter_mut().zip(&mut aux[range]) {
+        a.force = DVec3::ZERO;
+        a.torque = DVec3::ZERO;
+        s.position = if b.centred_sphere {
+            b.position
+        } else {
+            b.position + b.orientation * s.offset
+        };
+        let d = (s.position - a.ref_position).length_squared();
+        if d > max_disp2 {
+            max_disp2 = d;
         }
     }
     max_disp2
