@@ -1868,7 +1868,8 @@ fn drift(
     max_disp2
 }
 
-/// Anisotropic bodies rotated together in [`drift`]: four chains fill the latency of one.
+/// Anisotropic bodies rotated together in [`drift`]: four chains fill the latency of one (eight
+/// measured no faster: 43.3 s against 42.9 s on the README's first command).
 const ROTATION_LANES: usize = 4;
 
 /// The spheres of a drifted body placed, their accumulators zeroed; returns `max_disp2` raised
