@@ -399,6 +399,16 @@ pub(crate) fn rotate_free_lanes<const L: usize>(
 mod tests {
     use super::*;
 
+    /// A fixed LCG's uniform numbers in [0, 1): the same test bodies on every run.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The splitting as first written, through glam's general quaternion products: the
     /// specialised [`rotate_free`] must reproduce it exactly, or every multi-sphere run's
     /// numbers would silently change.
@@ -425,13 +435,7 @@ mod tests {
     fn specialised_splitting_equals_the_general_products_exactly() {
         // A fixed LCG: the same 20,000 bodies every run, spanning orientations, momenta of
         // either sign over six decades, and inertias as anisotropic as a 7-sphere seed's.
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x2545_f491_4f6c_dd1d);
         // `==` and not `to_bits`: a dropped term may only flip the sign of a zero.
         let check = |q: DQuat, l: DVec3, inertia: DVec3, dt: f64| {
             let (a, b) = (
@@ -476,13 +480,7 @@ mod tests {
     /// lane's state would change every multi-sphere result.
     #[test]
     fn batched_rotation_equals_one_body_at_a_time_bit_for_bit() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15);
         for _ in 0..5_000 {
             let dt = 1e-6 * (0.1 + 10.0 * next());
             let mut q = [DQuat::IDENTITY; 4];
