@@ -6,7 +6,7 @@
 
 use crate::bench::{self, BenchOptions};
 use crate::checkpoint;
-use crate::output::{FilesState, RunFiles};
+use crate::output::{Every, FilesState, RunFiles};
 use crate::parallel::Threads;
 use crate::params::{self, Kind, Spec};
 use crate::seeds_cli::{self, Builder};
@@ -195,6 +195,13 @@ struct RunArgs {
     /// Series sample every N steps.
     #[arg(long, default_value_t = 10, value_name = "N")]
     series_every: u64,
+    /// ParaView frame every S seconds of simulated time instead of every N steps (EDEM's save
+    /// interval: the same frames for the fast and the paper profile, which takes 15-25x the steps).
+    #[arg(long, value_name = "S")]
+    vtk_interval_s: Option<f64>,
+    /// Series sample every S seconds of simulated time instead of every N steps.
+    #[arg(long, value_name = "S")]
+    series_interval_s: Option<f64>,
     /// Threads (bit-identical results for any number).
     #[arg(long, default_value_t = 1)]
     threads: usize,
@@ -339,8 +346,23 @@ struct RunRequest {
     params: std::collections::BTreeMap<String, params::Param>,
     vtk_every: u64,
     series_every: u64,
+    /// Overrides `vtk_every` when given.
+    vtk_interval_s: Option<f64>,
+    /// Overrides `series_every` when given.
+    series_interval_s: Option<f64>,
     checkpoint_every: u64,
     out: Option<std::path::PathBuf>,
+}
+
+impl RunRequest {
+    /// When the run writes ParaView frames and series rows.
+    fn every(&self) -> (Every, Every) {
+        let pick = |s: Option<f64>, n| s.map_or(Every::Steps(n), Every::Seconds);
+        (
+            pick(self.vtk_interval_s, self.vtk_every),
+            pick(self.series_interval_s, self.series_every),
+        )
+    }
 }
 
 type RunCheckpoint = checkpoint::Checkpoint<RunRequest, FilesState>;
@@ -1048,6 +1070,16 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             "--series-every 0: the series needs a sampling interval of at least 1 step".into(),
         ));
     }
+    for (flag, v) in [
+        ("--vtk-interval-s", a.vtk_interval_s),
+        ("--series-interval-s", a.series_interval_s),
+    ] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(BadInput(format!(
+                "{flag} {v}: the interval must be a positive, finite number of simulated seconds"
+            )));
+        }
+    }
     if (a.checkpoint_every > 0 || a.stop_after.is_some()) && a.out.is_none() {
         return Err(BadInput("--checkpoint-every and --stop-after need --out DIR (checkpoints go to DIR/checkpoint.bin)".into()));
     }
@@ -1132,6 +1164,8 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             params: values,
             vtk_every: a.vtk_every,
             series_every: a.series_every,
+            vtk_interval_s: a.vtk_interval_s,
+            series_interval_s: a.series_interval_s,
             checkpoint_every: a.checkpoint_every,
             out,
         };
@@ -1674,7 +1708,8 @@ fn drive(
     let threads = Threads::new(n_threads).map_err(BadInput)?;
     let mut files = match &req.out {
         Some(dir) => {
-            let f = RunFiles::new(dir, &ff, req.vtk_every, req.series_every)
+            let (vtk, series) = req.every();
+            let f = RunFiles::new(dir, &ff, vtk, series)
                 .map_err(|e| BadInput(format!("--out {}: {e}", dir.display())))?;
             Some(match &resume {
                 Some(ck) => f.resume(ck.files.clone()),
@@ -1981,6 +2016,8 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             params: params::resolve(&specs, name, None, &[]).map_err(BadInput)?,
             vtk_every: 0,
             series_every: 1,
+            vtk_interval_s: None,
+            series_interval_s: None,
             checkpoint_every: 0,
             out: None,
         };

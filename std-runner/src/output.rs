@@ -1,8 +1,9 @@
 //! A run's files in `--out DIR`: `result.json`, `series.csv` (a header naming units),
 //! `series.svg` (one panel per series), and ParaView files — `spheres_NNNNNN.vtp` (points with
 //! radius, body id and velocity; render with a Glyph filter scaled by radius) and
-//! `walls_NNNNNN.vtp` (surfaces) every `vtk_every` steps, collected in `run.pvd`. Every file is
-//! written atomically.
+//! `walls_NNNNNN.vtp` (surfaces) at every [`Every`] (a number of steps, or an interval of
+//! simulated time as EDEM's save interval is), collected in `run.pvd`. Every file is written
+//! atomically.
 
 use crate::files::write_atomic;
 use chufa_core::glam::DVec3;
@@ -19,11 +20,34 @@ pub struct FilesState {
     pub frames: Vec<(f64, String, String)>,
 }
 
+/// How often a run records a series row or a ParaView frame.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Every {
+    /// Every N steps (0: never). The paper profile takes 15–25x the fast profile's steps, so
+    /// the same N gives it as many times the frames.
+    Steps(u64),
+    /// At the first step of every interval of this many simulated seconds (EDEM's save
+    /// interval): the same frames for either profile.
+    Seconds(f64),
+}
+
+impl Every {
+    /// Whether the state after `step`, at `time`, is recorded, given the time of the last record.
+    /// Depends on nothing else, so a resumed run records exactly what an uninterrupted one does.
+    pub fn due(self, step: u64, time: f64, last: Option<f64>) -> bool {
+        match self {
+            Every::Steps(0) => false,
+            Every::Steps(n) => step % n == 0,
+            Every::Seconds(s) => last.is_none_or(|t0| (time / s).floor() > (t0 / s).floor()),
+        }
+    }
+}
+
 /// Collects samples and frames during a run.
 pub struct RunFiles {
     dir: PathBuf,
-    vtk_every: u64,
-    series_every: u64,
+    vtk: Every,
+    series: Every,
     columns: Vec<(&'static str, &'static str)>,
     rows: Vec<Vec<f64>>,
     frames: Vec<(f64, String, String)>,
@@ -35,16 +59,19 @@ impl RunFiles {
     pub fn new<R: Rig + ?Sized>(
         dir: &Path,
         rig: &R,
-        vtk_every: u64,
-        series_every: u64,
+        vtk: Every,
+        series: Every,
     ) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
         let mut columns = vec![("time_s", "s")];
         columns.extend(rig.series().iter().map(|o| (o.key, o.unit)));
         Ok(RunFiles {
             dir: dir.to_path_buf(),
-            vtk_every,
-            series_every: series_every.max(1),
+            vtk,
+            series: match series {
+                Every::Steps(n) => Every::Steps(n.max(1)),
+                s => s,
+            },
             scratch: vec![0.0; rig.series().len()],
             columns,
             rows: Vec::new(),
@@ -74,14 +101,14 @@ impl RunFiles {
 
     /// Record the state after a step (and at the start, step 0).
     pub fn observe<R: Rig + ?Sized>(&mut self, world: &World<'_>, rig: &R) -> std::io::Result<()> {
-        let step = world.step_count();
-        if step % self.series_every == 0 {
+        let (step, time) = (world.step_count(), world.time());
+        if self.series.due(step, time, self.rows.last().map(|r| r[0])) {
             rig.sample(world, &mut self.scratch);
             let mut row = vec![world.time()];
             row.extend_from_slice(&self.scratch);
             self.rows.push(row);
         }
-        if self.vtk_every > 0 && step % self.vtk_every == 0 {
+        if self.vtk.due(step, time, self.frames.last().map(|f| f.0)) {
             let s = format!("spheres_{step:06}.vtp");
             let w = format!("walls_{step:06}.vtp");
             write_atomic(&self.dir.join(&s), spheres_vtp(world).as_bytes())?;

@@ -284,6 +284,87 @@ fn run_out_dir_holds_result_series_plot_and_paraview_files() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The times written to `run.pvd` (one per frame; each frame lists spheres and walls).
+fn frame_times(pvd: &str) -> Vec<f64> {
+    let mut t: Vec<f64> = pvd
+        .split("timestep=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].parse().unwrap())
+        .collect();
+    t.dedup();
+    t
+}
+
+#[test]
+fn intervals_in_simulated_seconds_give_one_record_per_interval_and_survive_a_resume() {
+    let base = std::env::temp_dir().join(format!("chufa-interval-{}", std::process::id()));
+    let (a, b) = (base.join("a"), base.join("b"));
+    let _ = std::fs::remove_dir_all(&base);
+    let (vtk_s, series_s) = (0.02, 0.001);
+    let args = |dir: &std::path::Path| {
+        let mut c = chufa();
+        c.args(["run", "free-fall", "--json"])
+            .args(["--vtk-interval-s", &vtk_s.to_string()])
+            .args(["--series-interval-s", &series_s.to_string()])
+            .arg("--out")
+            .arg(dir);
+        c
+    };
+    let full = args(&a).output().unwrap();
+    assert!(
+        full.status.success(),
+        "{}",
+        String::from_utf8_lossy(&full.stderr)
+    );
+    let result: serde_json::Value = serde_json::from_slice(&full.stdout).unwrap();
+    let end = result["simulated_time_s"].as_f64().unwrap();
+    // One record at the first step of every interval the run reaches, 0 included: the bucket
+    // index floor(t/S) of each record is 0, 1, 2, ... with none skipped or repeated (a step is
+    // far shorter than either interval).
+    let buckets = |times: &[f64], s: f64| {
+        times
+            .iter()
+            .map(|t| (t / s).floor() as u64)
+            .collect::<Vec<_>>()
+    };
+    let frames = frame_times(&std::fs::read_to_string(a.join("run.pvd")).unwrap());
+    let expect = |s: f64| (0..=(end / s).floor() as u64).collect::<Vec<_>>();
+    assert_eq!(
+        buckets(&frames, vtk_s),
+        expect(vtk_s),
+        "frames at {frames:?}, end {end} s"
+    );
+    let csv = std::fs::read_to_string(a.join("series.csv")).unwrap();
+    let rows: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(buckets(&rows, series_s), expect(series_s));
+    // Stopped in the middle and resumed, the files are the uninterrupted run's byte for byte.
+    let stopped = args(&b).args(["--stop-after", "14300"]).output().unwrap();
+    assert_eq!(stopped.status.code(), Some(130));
+    let resumed = chufa()
+        .arg("resume")
+        .arg(b.join("checkpoint.bin"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    for f in ["series.csv", "run.pvd"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 #[test]
 fn interrupted_run_resumes_to_the_uninterrupted_result() {
     let base = std::env::temp_dir().join(format!("chufa-resume-{}", std::process::id()));
@@ -396,6 +477,18 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
         (
             vec!["run", "free-fall", "--stop-after", "10"],
             "need --out DIR",
+        ),
+        (
+            vec!["run", "free-fall", "--vtk-interval-s", "0"],
+            "--vtk-interval-s 0: the interval must be a positive",
+        ),
+        (
+            vec!["run", "free-fall", "--series-interval-s=-1e-3"],
+            "--series-interval-s -0.001: the interval must be a positive",
+        ),
+        (
+            vec!["run", "free-fall", "--vtk-interval-s", "inf"],
+            "--vtk-interval-s inf: the interval must be a positive, finite",
         ),
         (
             vec!["run", "direct-shear", "--set", "normal_stress_kpa=-5"],
