@@ -1869,7 +1869,7 @@ fn drift(
 }
 
 /// Anisotropic bodies rotated together in [`drift`]: four chains fill the latency of one (eight
-/// measured no faster: 43.3 s against 42.9 s on the README's first command).
+/// measured no faster on the README's first command: 43.3 s, four 42.9 s).
 const ROTATION_LANES: usize = 4;
 
 /// The spheres of a drifted body placed, their accumulators zeroed; returns `max_disp2` raised

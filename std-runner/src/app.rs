@@ -197,10 +197,10 @@ struct RunArgs {
     series_every: u64,
     /// ParaView frame every S seconds of simulated time instead of every N steps (EDEM's save
     /// interval: the same frames for the fast and the paper profile, which takes 15-25x the steps).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", conflicts_with = "vtk_every")]
     vtk_interval_s: Option<f64>,
     /// Series sample every S seconds of simulated time instead of every N steps.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", conflicts_with = "series_every")]
     series_interval_s: Option<f64>,
     /// Threads (bit-identical results for any number).
     #[arg(long, default_value_t = 1)]

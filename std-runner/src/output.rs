@@ -21,7 +21,7 @@ pub struct FilesState {
 }
 
 /// How often a run records a series row or a ParaView frame.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Every {
     /// Every N steps (0: never). The paper profile takes 15–25x the fast profile's steps, so
     /// the same N gives it as many times the frames.

@@ -487,6 +487,17 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             "--series-interval-s -0.001: the interval must be a positive",
         ),
         (
+            vec![
+                "run",
+                "free-fall",
+                "--vtk-every",
+                "5",
+                "--vtk-interval-s",
+                "0.1",
+            ],
+            "cannot be used with",
+        ),
+        (
             vec!["run", "free-fall", "--vtk-interval-s", "inf"],
             "--vtk-interval-s inf: the interval must be a positive, finite",
         ),
