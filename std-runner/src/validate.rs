@@ -36,7 +36,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub quick: bool,
     /// Also run the pile and bulk-density tests for the nine variety × sphere-count models
-    /// (about 15 min per full-size 9-sphere pile on one core).
+    /// (a full-size 9-sphere pile: 879,850 steps, about 15 min alone on one core by the clump
+    /// benchmark, 91 min measured beside other work).
     #[arg(long)]
     pub bulk: bool,
 }
@@ -595,7 +596,7 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
 fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     md.push_str("## 4. Piling and bulk density against the sphere count (Figures 22 and 24)\n\n");
     if !c.a.bulk {
-        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile (about 2,000 seeds, 18,000 spheres, 1M steps) takes about 15 minutes on one core of this machine, the 27 pile runs about 7 hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
+        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile of Jinong 1 (2,621 seeds, 23,589 spheres, 879,850 steps) ran 5480 s on one core of this machine beside other work (about 15 minutes alone by the clump benchmark's speed; not timed alone), so the 27 pile runs take 7 hours or more. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
         return Ok(());
     }
     md.push_str("| variety | spheres | angle of repose, ° | bulk density, kg/m³ |\n| --- | --- | --- | --- |\n");
