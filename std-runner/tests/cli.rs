@@ -284,6 +284,16 @@ fn run_out_dir_holds_result_series_plot_and_paraview_files() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The JSON a successful run printed (the run's stderr in the message if it failed).
+fn succeeded(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// The times written to `run.pvd` (one per frame; each frame lists spheres and walls).
 fn frame_times(pvd: &str) -> Vec<f64> {
     let mut t: Vec<f64> = pvd
@@ -310,13 +320,7 @@ fn intervals_in_simulated_seconds_give_one_record_per_interval_and_survive_a_res
             .arg(dir);
         c
     };
-    let full = args(&a).output().unwrap();
-    assert!(
-        full.status.success(),
-        "{}",
-        String::from_utf8_lossy(&full.stderr)
-    );
-    let result: serde_json::Value = serde_json::from_slice(&full.stdout).unwrap();
+    let result = succeeded(&args(&a).output().unwrap());
     let end = result["simulated_time_s"].as_f64().unwrap();
     // One record at the first step of every interval the run reaches, 0 included: the bucket
     // index floor(t/S) of each record is 0, 1, 2, ... with none skipped or repeated (a step is
@@ -344,16 +348,13 @@ fn intervals_in_simulated_seconds_give_one_record_per_interval_and_survive_a_res
     // Stopped in the middle and resumed, the files are the uninterrupted run's byte for byte.
     let stopped = args(&b).args(["--stop-after", "14300"]).output().unwrap();
     assert_eq!(stopped.status.code(), Some(130));
-    let resumed = chufa()
-        .arg("resume")
-        .arg(b.join("checkpoint.bin"))
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
+    succeeded(
+        &chufa()
+            .arg("resume")
+            .arg(b.join("checkpoint.bin"))
+            .arg("--json")
+            .output()
+            .unwrap(),
     );
     for f in ["series.csv", "run.pvd"] {
         assert_eq!(
