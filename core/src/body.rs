@@ -323,18 +323,15 @@ pub(crate) fn cayley(axis_times_angle: DVec3) -> DQuat {
     DQuat::from_xyzw(h.x * c, h.y * c, h.z * c, c)
 }
 
-/// Torque-free rotation of an anisotropic body over `dt` by the symmetric splitting of
+/// Torque-free rotation of `L` anisotropic bodies over `dt` by the symmetric splitting of
 /// Dullweber, Leimkuhler & McLachlan (1997): x(dt/2) y(dt/2) z(dt) y(dt/2) x(dt/2), each a rotation
 /// about one principal axis. The world-frame angular momentum is untouched (conserved exactly),
 /// energy is conserved to O(dt²) without drift; the tennis-racket instability is reproduced.
-pub(crate) fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
-    rotate_free_lanes([q], [l_world], [inertia], dt)[0]
-}
-
-/// [`rotate_free`] of `L` bodies at once, bit for bit the same per body. The splitting is one
-/// chain of dependent roots and divisions per body, so a body at a time leaves the FPU waiting
-/// on latency; `L` independent chains interleaved fill those waits (a quarter of a 9-sphere
-/// direct shear's time was spent here).
+///
+/// Each body's result is bit for bit the one it gets alone (`L` = 1). The splitting is one chain
+/// of dependent roots and divisions per body, so a body at a time leaves the FPU waiting on
+/// latency; `L` independent chains interleaved fill those waits (a quarter of a 9-sphere direct
+/// shear's time was spent here).
 #[inline(always)]
 pub(crate) fn rotate_free_lanes<const L: usize>(
     q: [DQuat; L],
@@ -399,6 +396,11 @@ pub(crate) fn rotate_free_lanes<const L: usize>(
 mod tests {
     use super::*;
 
+    /// One body alone.
+    fn rotate_free(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
+        rotate_free_lanes([q], [l_world], [inertia], dt)[0]
+    }
+
     /// A fixed LCG's uniform numbers in [0, 1): the same test bodies on every run.
     fn uniform(mut state: u64) -> impl FnMut() -> f64 {
         move || {
@@ -410,7 +412,7 @@ mod tests {
     }
 
     /// The splitting as first written, through glam's general quaternion products: the
-    /// specialised [`rotate_free`] must reproduce it exactly, or every multi-sphere run's
+    /// specialised [`rotate_free_lanes`] must reproduce it exactly, or every multi-sphere run's
     /// numbers would silently change.
     fn rotate_free_reference(q: DQuat, l_world: DVec3, inertia: DVec3, dt: f64) -> DQuat {
         let mut q = q;

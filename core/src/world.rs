@@ -13,7 +13,7 @@
 //!    depends on when the list was rebuilt.
 //! 5. Hooks add body forces; second half-kick.
 
-use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free, rotate_free_lanes};
+use crate::body::{Body, BodyDesc, BodyKind, SphereDef, cayley, rotate_free_lanes};
 use crate::contact::{ContactForce, ContactGeometry, ContactModel, History, HookContext, Hooks};
 use crate::error::{Error, ParamError, Partner, StepError, check};
 use crate::exec::{Executor, MAX_TASKS};
@@ -1833,17 +1833,10 @@ fn drift(
                     batch[queued] = k;
                     queued += 1;
                     if queued == ROTATION_LANES {
-                        let rotated = rotate_free_lanes(
-                            batch.map(|k| bodies[k].orientation),
-                            batch.map(|k| bodies[k].angular_momentum),
-                            batch.map(|k| bodies[k].inertia),
-                            dt,
-                        );
-                        for (&k, q) in batch.iter().zip(rotated) {
-                            let b = &mut bodies[k];
-                            b.orientation = q;
-                            b.angular_velocity = b.omega_from_momentum();
-                            max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
+                        rotate_queued(bodies, &batch, queued, dt);
+                        for &k in &batch {
+                            max_disp2 =
+                                place_spheres(&mut bodies[k], spheres, aux, first, max_disp2);
                         }
                         queued = 0;
                     }
@@ -1859,13 +1852,31 @@ fn drift(
         }
         max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
     }
-    for &k in &batch[..queued] {
-        let b = &mut bodies[k];
-        b.orientation = rotate_free(b.orientation, b.angular_momentum, b.inertia, dt);
-        b.angular_velocity = b.omega_from_momentum();
-        max_disp2 = place_spheres(b, spheres, aux, first, max_disp2);
+    if queued > 0 {
+        rotate_queued(bodies, &batch, queued, dt);
+        for &k in &batch[..queued] {
+            max_disp2 = place_spheres(&mut bodies[k], spheres, aux, first, max_disp2);
+        }
     }
     max_disp2
+}
+
+/// Free rotation of the first `n` (≥ 1) bodies listed in `batch`, and their angular velocity.
+/// A partial batch's other lanes hold indices of bodies already rotated this step: they are
+/// computed and discarded, so that one path rotates every body.
+#[inline(always)]
+fn rotate_queued(bodies: &mut [Body], batch: &[usize; ROTATION_LANES], n: usize, dt: f64) {
+    let rotated = rotate_free_lanes(
+        batch.map(|k| bodies[k].orientation),
+        batch.map(|k| bodies[k].angular_momentum),
+        batch.map(|k| bodies[k].inertia),
+        dt,
+    );
+    for (&k, q) in batch[..n].iter().zip(rotated) {
+        let b = &mut bodies[k];
+        b.orientation = q;
+        b.angular_velocity = b.omega_from_momentum();
+    }
 }
 
 /// Anisotropic bodies rotated together in [`drift`]: four chains fill the latency of one (eight

@@ -344,25 +344,12 @@ struct RunRequest {
     profile: ProfileArg,
     seed: u64,
     params: std::collections::BTreeMap<String, params::Param>,
-    vtk_every: u64,
-    series_every: u64,
-    /// Overrides `vtk_every` when given.
-    vtk_interval_s: Option<f64>,
-    /// Overrides `series_every` when given.
-    series_interval_s: Option<f64>,
+    /// When ParaView frames are written.
+    vtk: Every,
+    /// When series rows are taken.
+    series: Every,
     checkpoint_every: u64,
     out: Option<std::path::PathBuf>,
-}
-
-impl RunRequest {
-    /// When the run writes ParaView frames and series rows.
-    fn every(&self) -> (Every, Every) {
-        let pick = |s: Option<f64>, n| s.map_or(Every::Steps(n), Every::Seconds);
-        (
-            pick(self.vtk_interval_s, self.vtk_every),
-            pick(self.series_interval_s, self.series_every),
-        )
-    }
 }
 
 type RunCheckpoint = checkpoint::Checkpoint<RunRequest, FilesState>;
@@ -1162,10 +1149,12 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             profile: a.profile,
             seed: a.seed,
             params: values,
-            vtk_every: a.vtk_every,
-            series_every: a.series_every,
-            vtk_interval_s: a.vtk_interval_s,
-            series_interval_s: a.series_interval_s,
+            vtk: a
+                .vtk_interval_s
+                .map_or(Every::Steps(a.vtk_every), Every::Seconds),
+            series: a
+                .series_interval_s
+                .map_or(Every::Steps(a.series_every), Every::Seconds),
             checkpoint_every: a.checkpoint_every,
             out,
         };
@@ -1708,8 +1697,7 @@ fn drive(
     let threads = Threads::new(n_threads).map_err(BadInput)?;
     let mut files = match &req.out {
         Some(dir) => {
-            let (vtk, series) = req.every();
-            let f = RunFiles::new(dir, &ff, vtk, series)
+            let f = RunFiles::new(dir, &ff, req.vtk, req.series)
                 .map_err(|e| BadInput(format!("--out {}: {e}", dir.display())))?;
             Some(match &resume {
                 Some(ck) => f.resume(ck.files.clone()),
@@ -2014,10 +2002,8 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             profile: ProfileArg::Fast,
             seed: 1,
             params: params::resolve(&specs, name, None, &[]).map_err(BadInput)?,
-            vtk_every: 0,
-            series_every: 1,
-            vtk_interval_s: None,
-            series_interval_s: None,
+            vtk: Every::Steps(0),
+            series: Every::Steps(1),
             checkpoint_every: 0,
             out: None,
         };

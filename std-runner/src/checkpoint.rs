@@ -19,8 +19,8 @@ pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
 /// Format version; files of another version are refused. 2: direct shear switches to its own
 /// time step when shearing starts, so a version-1 file taken before that would resume at the
 /// pouring step and one taken after at the old shear step. 3: direct shear's state holds the
-/// level fill's strike (a version-2 state is two values short). 4: the request holds the
-/// optional output intervals in simulated seconds.
+/// level fill's strike (a version-2 state is two values short). 4: the request holds when
+/// output is written as steps or simulated seconds (`output::Every`), not as two step counts.
 pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 8 + 8;
 

@@ -21,7 +21,7 @@ pub struct FilesState {
 }
 
 /// How often a run records a series row or a ParaView frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Every {
     /// Every N steps (0: never). The paper profile takes 15–25x the fast profile's steps, so
     /// the same N gives it as many times the frames.
@@ -104,7 +104,7 @@ impl RunFiles {
         let (step, time) = (world.step_count(), world.time());
         if self.series.due(step, time, self.rows.last().map(|r| r[0])) {
             rig.sample(world, &mut self.scratch);
-            let mut row = vec![world.time()];
+            let mut row = vec![time];
             row.extend_from_slice(&self.scratch);
             self.rows.push(row);
         }
