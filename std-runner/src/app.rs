@@ -743,6 +743,13 @@ const DIRECT_SHEAR_DT: Spec = Spec {
     ..BULK_DT
 };
 
+/// Seed volume the open-box rigs pour, as a fraction of the box volume: above the packing of
+/// every model (Jinong 2's flat seeds pack at 0.65 or more by seed volume in the 75 mm box, so
+/// the earlier 0.65 left its box short of the rim), so that a heap forms and the scraper
+/// strikes it off.
+const OPEN_BOX_FILL: f64 = 0.8;
+const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing, so a heap forms and the scraper strikes it off; a pour short of the rim stops the run)";
+
 /// The piling test's own parameters.
 const PILE_OWN: &[Spec] = &[
     Spec {
@@ -755,9 +762,9 @@ const PILE_OWN: &[Spec] = &[
     Spec {
         key: "fill_solid_fraction",
         unit: "1",
-        default: "0.55",
+        default: "0.8",
         kind: number(0.0, true, 2.0, false),
-        doc: "seed volume poured, as a fraction of the box volume (a little above the poured packing, so the scraper levels a full box)",
+        doc: OPEN_BOX_FILL_DOC,
     },
     SCRAPER_SPEED,
     Spec {
@@ -789,9 +796,9 @@ const BULK_OWN: &[Spec] = &[
     Spec {
         key: "fill_solid_fraction",
         unit: "1",
-        default: "0.65",
+        default: "0.8",
         kind: number(0.0, true, 2.0, false),
-        doc: "seed volume poured, as a fraction of the box volume (enough for a heap above the box)",
+        doc: OPEN_BOX_FILL_DOC,
     },
     SCRAPER_SPEED,
     BULK_DT,
@@ -1526,7 +1533,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
                 let l = n("box_length_mm").unwrap_or(75.0) * 1e-3;
                 chufa_core::glam::DVec3::new(l, l, n("box_height_mm").unwrap_or(65.0) * 1e-3)
             };
-            let fill = n("fill_solid_fraction").unwrap_or(if pile { 0.55 } else { 0.65 });
+            let fill = n("fill_solid_fraction").unwrap_or(OPEN_BOX_FILL);
             let mass = fill * variety.density_kg_m3() * size.x * size.y * size.z;
             let b = chufa_rigs::OpenBox::new(
                 mats,

@@ -323,4 +323,23 @@ fn bulk_density_lies_between_loose_and_close_packing() {
     assert!((0.35..0.64).contains(&phi), "solid fraction {phi}");
     let rho = output(&out, "bulk_density_kg_m3");
     assert!((rho - phi * 1340.0).abs() < 1e-9 * rho);
+    // The pour overflowed (0.65 poured against about 0.5 kept), so the scraper struck a heap.
+    // Struck plus kept is the mass that settled over the box, at most what was poured: the pour
+    // draws whole seeds up to the mass, one seed (under 0.5 g of 98 g) over it at most.
+    let poured = 0.65 * 1340.0 * 0.05 * 0.05 * 0.045 * 1e3;
+    let struck = output(&out, "struck_mass_g");
+    let kept = output(&out, "mass_in_box_g");
+    assert!(struck > 0.1 * poured, "struck {struck} g of {poured} g");
+    assert!(
+        struck + kept <= poured * 1.01,
+        "{struck} + {kept} > {poured} g"
+    );
+
+    // A pour of 0.3 of the box volume settles far below the rim: the run stops in the short
+    // phase with no output, instead of reporting 0.3 × the seed density as a bulk density.
+    let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.3, 0.55, 0.05, 1);
+    let mut rig = chufa_rigs::BulkDensity::new(b);
+    let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    assert!(out.outputs.is_empty(), "{:?}", out.outputs);
+    assert_eq!(chufa_core::Rig::phase(&rig), chufa_rigs::bulk::SHORT_PHASE);
 }

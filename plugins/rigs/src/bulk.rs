@@ -7,8 +7,17 @@
 //! enough not to touch what stays in the box (the real tests catch them on a table or tray).
 //!
 //! Phases end by the kinetic-energy criterion of [`crate::pour::at_rest`] (fast profile and
-//! paper profile alike; the paper's fixed durations, 0.5 s of stabilisation and 4 s in all,
-//! bound the same phases).
+//! paper profile alike), after at least [`MIN_PHASE_S`] and at most [`MAX_PHASE_S`] each; the
+//! paper's fixed durations (0.5 s of stabilisation, 4 s in all) are not imposed.
+//!
+//! Both tests need a box that overflows: the paper pours "until a heap forms" (6.2) and
+//! scrapes the pile's box level (6.1). A pour whose bed does not reach the rim everywhere would
+//! leave the scraper nothing to strike, and the bulk density would only echo the poured mass
+//! (Jinong 2's flat seeds, poured at 0.65 of the box volume, read 825 ± 0 kg/m³ = 0.65 × the
+//! seed density). So when the pour has settled, the rig checks the bed's top against the rim in
+//! every cell of a coarse grid over the box; a bed short of it ends the run without outputs
+//! (phase [`SHORT_PHASE`]) instead of reporting the fill as a measurement, and the mass the
+//! scraper struck off is an output (`struck_mass_g`).
 
 use crate::pour::{LineFit, Pour, Region, at_rest, seed_density};
 use chufa_core::glam::{DVec2, DVec3};
@@ -39,6 +48,11 @@ const SETTLE: u8 = 2;
 const BAFFLE: u8 = 3;
 const FLOW: u8 = 4;
 const DONE: u8 = 5;
+const SHORT: u8 = 6;
+
+/// The phase a run ends in when the settled pour does not reach the rim everywhere.
+pub const SHORT_PHASE: &str =
+    "pour short of the rim: nothing to scrape level (raise fill_solid_fraction)";
 
 /// An open box of rectangles on a finite floor, with a scraper: what both rigs share.
 #[derive(Clone, Debug)]
@@ -258,6 +272,42 @@ impl OpenBox {
         }
     }
 
+    /// Mass of the seeds whose centre of mass lies over the box footprint, at any height
+    /// above its floor (the box and the heap on it), kg.
+    pub fn column_mass(&self, world: &World<'_>) -> f64 {
+        let s = self.size;
+        world
+            .bodies()
+            .iter()
+            .filter(|b| {
+                let p = b.position;
+                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0
+            })
+            .map(|b| b.mass)
+            .sum()
+    }
+
+    /// Whether the bed reaches the rim everywhere: in every cell of a grid over the box floor
+    /// (cells at least two mean seed diameters wide, so that each holds several seeds'
+    /// centres) some sphere's top lies at or above the rim.
+    pub fn reaches_rim(&self, world: &World<'_>) -> bool {
+        let s = self.size;
+        let cell = 2.0 * self.seed_diameter();
+        let nx = ((s.x / cell) as usize).clamp(1, MAX_CELLS);
+        let ny = ((s.y / cell) as usize).clamp(1, MAX_CELLS);
+        let mut full = [[false; MAX_CELLS]; MAX_CELLS];
+        for sp in world.spheres() {
+            let p = sp.position;
+            if p.x < 0.0 || p.x > s.x || p.y < 0.0 || p.y > s.y || p.z + sp.radius < s.z {
+                continue;
+            }
+            let i = ((p.x / s.x * nx as f64) as usize).min(nx - 1);
+            let j = ((p.y / s.y * ny as f64) as usize).min(ny - 1);
+            full[i][j] = true;
+        }
+        full[..nx].iter().all(|row| row[..ny].iter().all(|&f| f))
+    }
+
     /// Whether the seeds above the box footprint have come to rest (those run out onto the
     /// catch floor roll on and do not count).
     pub fn at_rest(&self, world: &World<'_>) -> bool {
@@ -274,11 +324,17 @@ impl OpenBox {
         (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S
     }
 
-    /// Advance the shared phases (pour, scrape, settle); returns the phase after this step.
-    fn control(&self, world: &mut World<'_>, phase: &mut u8, since: &mut f64) {
+    /// Advance the shared phases (pour, scrape, settle), recording in `poured` the mass over
+    /// the footprint when the pour has settled; a pour short of the rim ends in `SHORT`.
+    fn control(&self, world: &mut World<'_>, phase: &mut u8, since: &mut f64, poured: &mut f64) {
         let t = world.time();
         match *phase {
             POUR if self.phase_over(world, *since) => {
+                if !self.reaches_rim(world) {
+                    *phase = SHORT;
+                    return;
+                }
+                *poured = self.column_mass(world);
                 world.walls_mut()[SCRAPER].enabled = true;
                 world.set_wall_motion(
                     SCRAPER,
@@ -340,7 +396,15 @@ const BULK_OUTPUTS: &[OutputSpec] = &[
         unit: "g",
         doc: "mass of the seeds whose centre lies in the box",
     },
+    STRUCK_MASS,
 ];
+
+/// The mass the scraper removed, an output of both rigs.
+const STRUCK_MASS: OutputSpec = OutputSpec {
+    key: "struck_mass_g",
+    unit: "g",
+    doc: "mass over the box when the pour settled less the mass left in it after scraping (the heap struck off; a run whose pour falls short of the rim stops without outputs)",
+};
 
 const BULK_SERIES: &[OutputSpec] = &[
     OutputSpec {
@@ -363,6 +427,7 @@ pub struct BulkDensity {
     pub open_box: OpenBox,
     phase: u8,
     since: f64,
+    poured: f64,
     result: Option<f64>,
 }
 
@@ -373,6 +438,7 @@ impl BulkDensity {
             open_box,
             phase: POUR,
             since: 0.0,
+            poured: 0.0,
             result: None,
         }
     }
@@ -385,6 +451,7 @@ fn phase_name(p: u8) -> &'static str {
         SETTLE => "settle",
         BAFFLE => "baffle",
         FLOW => "flow",
+        SHORT => SHORT_PHASE,
         _ => "done",
     }
 }
@@ -417,18 +484,19 @@ impl Rig for BulkDensity {
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
         self.phase = POUR;
         self.since = 0.0;
+        self.poured = 0.0;
         self.result = None;
         self.open_box.setup(world)
     }
     fn control(&mut self, world: &mut World<'_>) -> Control {
         self.open_box
-            .control(world, &mut self.phase, &mut self.since);
+            .control(world, &mut self.phase, &mut self.since, &mut self.poured);
         if self.phase == SETTLE && self.open_box.phase_over(world, self.since) {
             let s = self.open_box.size;
             self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
             self.phase = DONE;
         }
-        if self.phase == DONE {
+        if self.phase == DONE || self.phase == SHORT {
             Control::Done
         } else {
             Control::Continue
@@ -437,10 +505,12 @@ impl Rig for BulkDensity {
     fn output(&self, key: &str) -> Option<f64> {
         let rho_b = self.result?;
         let s = self.open_box.size;
+        let inside = rho_b * s.x * s.y * s.z;
         match key {
             "bulk_density_kg_m3" => Some(rho_b),
             "solid_fraction" => Some(rho_b / seed_density(&self.open_box.materials)),
-            "mass_in_box_g" => Some(rho_b * s.x * s.y * s.z * 1e3),
+            "mass_in_box_g" => Some(inside * 1e3),
+            "struck_mass_g" => Some((self.poured - inside) * 1e3),
             _ => None,
         }
     }
@@ -465,21 +535,23 @@ impl Rig for BulkDensity {
         }
     }
     fn save_state(&self, out: &mut [f64]) -> usize {
-        out[..3].copy_from_slice(&[
+        out[..4].copy_from_slice(&[
             self.phase as f64,
             self.since,
+            self.poured,
             self.result.unwrap_or(f64::NAN),
         ]);
-        3
+        4
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
-        let [p, since, r] = <[f64; 3]>::try_from(s).map_err(|_| ParamError {
+        let [p, since, poured, r] = <[f64; 4]>::try_from(s).map_err(|_| ParamError {
             field: "bulk-density state",
             value: s.len() as f64,
-            range: "3 values",
+            range: "4 values",
         })?;
         self.phase = p as u8;
         self.since = since;
+        self.poured = poured;
         self.result = (!r.is_nan()).then_some(r);
         Ok(())
     }
@@ -489,7 +561,7 @@ const PILE_OUTPUTS: &[OutputSpec] = &[
     OutputSpec {
         key: "angle_of_repose_deg",
         unit: "deg",
-        doc: "slope of a line fitted to the remaining free surface (silhouette against the side wall)",
+        doc: "slope of a line fitted to the remaining free surface (every surface cell between 10 % and 90 % of the highest)",
     },
     OutputSpec {
         key: "fit_r_squared",
@@ -501,6 +573,7 @@ const PILE_OUTPUTS: &[OutputSpec] = &[
         unit: "g",
         doc: "mass of the seeds left in the box",
     },
+    STRUCK_MASS,
 ];
 
 const PILE_SERIES: &[OutputSpec] = &[
@@ -534,8 +607,8 @@ pub const MAX_CELLS: usize = 64;
 /// bare floor at the outlet are not the slope). The paper fits the silhouette in a photograph
 /// (one profile along x); in a seven-seed-wide box that profile has a handful of points and
 /// spread 11°-31° over four pours of one friction, all the surface cells 19°-31°. When
-/// rolling resistance keeps the heap from running out, the slope has too few cells for a line
-/// (R² below 0.5): then `fit_r_squared` says so and `mass_in_box_g` is the measure.
+/// rolling resistance keeps the heap from running out, the slope has too few cells for a line:
+/// then a low `fit_r_squared` (no cut-off is applied) says so and `mass_in_box_g` is the measure.
 #[derive(Clone, Debug)]
 pub struct Pile {
     /// Box, seeds and scraper.
@@ -544,6 +617,8 @@ pub struct Pile {
     pub baffle_speed_m_s: f64,
     phase: u8,
     since: f64,
+    poured: f64,
+    struck: f64,
     angle: Option<(f64, f64, f64)>,
 }
 
@@ -562,6 +637,8 @@ impl Pile {
             baffle_speed_m_s,
             phase: POUR,
             since: 0.0,
+            poured: 0.0,
+            struck: f64::NAN,
             angle: None,
         })
     }
@@ -621,17 +698,20 @@ impl Rig for Pile {
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
         self.phase = POUR;
         self.since = 0.0;
+        self.poured = 0.0;
+        self.struck = f64::NAN;
         self.angle = None;
         self.open_box.setup(world)
     }
     fn control(&mut self, world: &mut World<'_>) -> Control {
         self.open_box
-            .control(world, &mut self.phase, &mut self.since);
+            .control(world, &mut self.phase, &mut self.since, &mut self.poured);
         let t = world.time();
         let h = self.open_box.size.z;
         match self.phase {
             // The rest criterion sums every seed's kinetic energy: only in the phases it ends.
             SETTLE if self.open_box.phase_over(world, self.since) => {
+                self.struck = self.poured - self.open_box.mass_inside(world);
                 world.set_wall_motion(
                     RIGHT,
                     DVec3::new(0.0, 0.0, self.baffle_speed_m_s),
@@ -654,7 +734,7 @@ impl Rig for Pile {
             }
             _ => {}
         }
-        if self.phase == DONE {
+        if self.phase == DONE || self.phase == SHORT {
             Control::Done
         } else {
             Control::Continue
@@ -666,6 +746,7 @@ impl Rig for Pile {
             "angle_of_repose_deg" => Some(a),
             "fit_r_squared" => Some(r2),
             "mass_in_box_g" => Some(m * 1e3),
+            "struck_mass_g" => Some(self.struck * 1e3),
             _ => None,
         }
     }
@@ -698,17 +779,29 @@ impl Rig for Pile {
     }
     fn save_state(&self, out: &mut [f64]) -> usize {
         let (a, r, m) = self.angle.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        out[..5].copy_from_slice(&[self.phase as f64, self.since, a, r, m]);
-        5
+        let state = [
+            self.phase as f64,
+            self.since,
+            self.poured,
+            self.struck,
+            a,
+            r,
+            m,
+        ];
+        out[..7].copy_from_slice(&state);
+        7
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
-        let [p, since, a, r, m] = <[f64; 5]>::try_from(s).map_err(|_| ParamError {
-            field: "pile state",
-            value: s.len() as f64,
-            range: "5 values",
-        })?;
+        let [p, since, poured, struck, a, r, m] =
+            <[f64; 7]>::try_from(s).map_err(|_| ParamError {
+                field: "pile state",
+                value: s.len() as f64,
+                range: "7 values",
+            })?;
         self.phase = p as u8;
         self.since = since;
+        self.poured = poured;
+        self.struck = struck;
         self.angle = (!a.is_nan() || !m.is_nan()).then_some((a, r, m));
         Ok(())
     }
