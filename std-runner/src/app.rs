@@ -744,11 +744,12 @@ const DIRECT_SHEAR_DT: Spec = Spec {
 };
 
 /// Seed volume the open-box rigs pour, as a fraction of the box volume: above the packing of
-/// every model (Jinong 2's flat seeds pack at 0.65 or more by seed volume in the 75 mm box, so
-/// the earlier 0.65 left its box short of the rim), so that a heap forms and the scraper
-/// strikes it off.
+/// every model at its calibrated parameters (Jinong 2's 9-sphere seeds pack at 0.73 of their
+/// seed volume in the 75 mm box, so the earlier 0.65 left its box short of the rim), so that a
+/// heap forms and the scraper strikes it off. Lower friction packs denser; a run that then
+/// stops short says to raise it.
 const OPEN_BOX_FILL: f64 = 0.8;
-const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing, so a heap forms and the scraper strikes it off; a pour short of the rim stops the run)";
+const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing at its calibrated parameters, so a heap forms and the scraper strikes it off; a pour short of the rim stops the run)";
 
 /// The piling test's own parameters.
 const PILE_OWN: &[Spec] = &[

@@ -596,7 +596,7 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
 fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     md.push_str("## 4. Piling and bulk density against the sphere count (Figures 22 and 24)\n\n");
     if !c.a.bulk {
-        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile of Jinong 1 (2,621 seeds, 23,589 spheres, 879,850 steps) took 1794 s alone on one core of this machine, poured at the earlier default of 0.55 of the box volume; the open boxes now pour 0.8 (a pour short of the rim stops the run, see below), about 45 % more seeds. Jinong 2's smaller seeds and the 11- and 13-sphere models take longer, so the 27 pile runs take about 20 core-hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
+        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile of Jinong 1 (2,621 seeds, 23,589 spheres, 879,850 steps) took 1794 s alone on one core of this machine, poured at the earlier default of 0.55 of the box volume; the open boxes now pour 0.8 (a pour short of the rim stops the run), about 45 % more seeds. Jinong 2's smaller seeds and the 11- and 13-sphere models take longer, so the 27 pile runs take about 20 core-hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
         return Ok(());
     }
     md.push_str("| variety | spheres | angle of repose, ° | bulk density, kg/m³ |\n| --- | --- | --- | --- |\n");

@@ -180,13 +180,15 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
     let d = dir();
     std::fs::write(
         d.join("heap.csv"),
-        "rig,variety,spheres,box_mm,box_length_mm,box_height_mm,quantity,mean,sd,n\n\
-         pile,jinong1,1,60,,,angle_of_repose_deg,1,1,1\n\
-         bulk-density,jinong1,1,,50,50,bulk_density_kg_m3,1,1,1\n",
+        "rig,variety,spheres,box_mm,box_length_mm,box_height_mm,fill_solid_fraction,quantity,mean,sd,n\n\
+         pile,jinong1,1,60,,,0.55,angle_of_repose_deg,1,1,1\n\
+         bulk-density,jinong1,1,,50,50,0.65,bulk_density_kg_m3,1,1,1\n",
     )
     .unwrap();
     // Spheres without rolling resistance roll flat (angles of 0–1°); with μr = 0.04 on every
-    // contact they stand at about 25°. Re-tuning friction cannot stop a sphere rolling.
+    // contact they stand at about 25°. Re-tuning friction cannot stop a sphere rolling. The
+    // fills are the rigs' defaults before 0.8 (the noise levels and docs/diagnose.md were
+    // measured with them); both overflow these boxes, by 13–23 g, with μr 0 and 0.04 alike.
     hidden(
         &d,
         &Hidden {

@@ -283,6 +283,11 @@ fn pile(mu: f64, mu_r: f64, seed: u64) -> (f64, f64) {
     let mut rig = chufa_rigs::Pile::new(b, 1.0).unwrap();
     let one = Threads::new(1).unwrap();
     let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    // The pour (0.55 of the box, the spheres pack at about 0.5) overflowed and was struck level
+    // before the baffle rose: the heap struck off is positive (a pour short of the rim would have
+    // stopped the run without outputs).
+    let struck = output(&out, "struck_mass_g");
+    assert!(struck > 0.0, "struck {struck} g");
     (
         output(&out, "angle_of_repose_deg"),
         output(&out, "mass_in_box_g"),

@@ -253,13 +253,18 @@ impl OpenBox {
 
     /// Mass of the seeds whose centre of mass lies inside the box, kg.
     pub fn mass_inside(&self, world: &World<'_>) -> f64 {
+        self.mass_over_floor(world, self.size.z)
+    }
+
+    /// Mass of the seeds whose centre of mass lies over the box floor, no higher than `top`, kg.
+    fn mass_over_floor(&self, world: &World<'_>, top: f64) -> f64 {
         let s = self.size;
         world
             .bodies()
             .iter()
             .filter(|b| {
                 let p = b.position;
-                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0 && p.z <= s.z
+                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0 && p.z <= top
             })
             .map(|b| b.mass)
             .sum()
@@ -275,16 +280,7 @@ impl OpenBox {
     /// Mass of the seeds whose centre of mass lies over the box footprint, at any height
     /// above its floor (the box and the heap on it), kg.
     pub fn column_mass(&self, world: &World<'_>) -> f64 {
-        let s = self.size;
-        world
-            .bodies()
-            .iter()
-            .filter(|b| {
-                let p = b.position;
-                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0
-            })
-            .map(|b| b.mass)
-            .sum()
+        self.mass_over_floor(world, f64::INFINITY)
     }
 
     /// Whether the bed reaches the rim everywhere: in every cell of a grid over the box floor
@@ -763,7 +759,7 @@ impl Rig for Pile {
         PILE_SERIES
     }
     fn sample(&self, world: &World<'_>, values: &mut [f64]) {
-        let lift = if self.phase >= BAFFLE {
+        let lift = if matches!(self.phase, BAFFLE | FLOW | DONE) {
             Self::baffle_lift(world, self.open_box.size.z) * 1e3
         } else {
             0.0
