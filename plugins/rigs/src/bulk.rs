@@ -283,25 +283,38 @@ impl OpenBox {
         self.mass_over_floor(world, f64::INFINITY)
     }
 
-    /// Whether the bed reaches the rim everywhere: in every cell of a grid over the box floor
-    /// (cells at least two mean seed diameters wide, so that each holds several seeds'
-    /// centres) some sphere's top lies at or above the rim.
-    pub fn reaches_rim(&self, world: &World<'_>) -> bool {
+    /// The bed's surface: the box floor divided into square cells about `cell` wide (at most
+    /// [`MAX_CELLS`] a side), each holding the height of its highest sphere top over the floor
+    /// (−∞ for an empty cell); with the cell counts along x and y.
+    fn surface(
+        &self,
+        world: &World<'_>,
+        cell: f64,
+    ) -> ([[f64; MAX_CELLS]; MAX_CELLS], usize, usize) {
         let s = self.size;
-        let cell = 2.0 * self.seed_diameter();
         let nx = ((s.x / cell) as usize).clamp(1, MAX_CELLS);
         let ny = ((s.y / cell) as usize).clamp(1, MAX_CELLS);
-        let mut full = [[false; MAX_CELLS]; MAX_CELLS];
+        let mut top = [[f64::NEG_INFINITY; MAX_CELLS]; MAX_CELLS];
         for sp in world.spheres() {
             let p = sp.position;
-            if p.x < 0.0 || p.x > s.x || p.y < 0.0 || p.y > s.y || p.z + sp.radius < s.z {
+            if p.x < 0.0 || p.x > s.x || p.y < 0.0 || p.y > s.y || p.z < 0.0 {
                 continue;
             }
             let i = ((p.x / s.x * nx as f64) as usize).min(nx - 1);
             let j = ((p.y / s.y * ny as f64) as usize).min(ny - 1);
-            full[i][j] = true;
+            top[i][j] = top[i][j].max(p.z + sp.radius);
         }
-        full[..nx].iter().all(|row| row[..ny].iter().all(|&f| f))
+        (top, nx, ny)
+    }
+
+    /// Whether the bed reaches the rim everywhere: in every cell of its [`Self::surface`]
+    /// (cells two mean seed diameters wide, so that each holds several seeds' centres) some
+    /// sphere's top lies at or above the rim.
+    pub fn reaches_rim(&self, world: &World<'_>) -> bool {
+        let (top, nx, ny) = self.surface(world, 2.0 * self.seed_diameter());
+        top[..nx]
+            .iter()
+            .all(|row| row[..ny].iter().all(|&z| z >= self.size.z))
     }
 
     /// Whether the seeds above the box footprint have come to rest (those run out onto the
@@ -440,6 +453,15 @@ impl BulkDensity {
     }
 }
 
+/// The step's verdict: a run is over once done or short of the rim.
+fn control_for(phase: u8) -> Control {
+    if phase == DONE || phase == SHORT {
+        Control::Done
+    } else {
+        Control::Continue
+    }
+}
+
 fn phase_name(p: u8) -> &'static str {
     match p {
         POUR => "pour",
@@ -492,11 +514,7 @@ impl Rig for BulkDensity {
             self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
             self.phase = DONE;
         }
-        if self.phase == DONE || self.phase == SHORT {
-            Control::Done
-        } else {
-            Control::Continue
-        }
+        control_for(self.phase)
     }
     fn output(&self, key: &str) -> Option<f64> {
         let rho_b = self.result?;
@@ -649,19 +667,7 @@ impl Pile {
     /// The free surface's slope: (angle °, R², mass left kg).
     pub fn measure(&self, world: &World<'_>) -> (f64, f64, f64) {
         let s = self.open_box.size;
-        let cell = self.open_box.seed_diameter();
-        let nx = ((s.x / cell) as usize).clamp(1, MAX_CELLS);
-        let ny = ((s.y / cell) as usize).clamp(1, MAX_CELLS);
-        let mut top = [[f64::NEG_INFINITY; MAX_CELLS]; MAX_CELLS];
-        for sp in world.spheres() {
-            let p = sp.position;
-            if p.x < 0.0 || p.x > s.x || p.y < 0.0 || p.y > s.y || p.z < 0.0 {
-                continue;
-            }
-            let i = ((p.x / s.x * nx as f64) as usize).min(nx - 1);
-            let j = ((p.y / s.y * ny as f64) as usize).min(ny - 1);
-            top[i][j] = top[i][j].max(p.z + sp.radius);
-        }
+        let (top, nx, ny) = self.open_box.surface(world, self.open_box.seed_diameter());
         let hi = top[..nx]
             .iter()
             .flat_map(|row| row[..ny].iter())
@@ -730,11 +736,7 @@ impl Rig for Pile {
             }
             _ => {}
         }
-        if self.phase == DONE || self.phase == SHORT {
-            Control::Done
-        } else {
-            Control::Continue
-        }
+        control_for(self.phase)
     }
     fn output(&self, key: &str) -> Option<f64> {
         let (a, r2, m) = self.angle?;
