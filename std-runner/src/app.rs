@@ -1948,6 +1948,15 @@ fn drive(
                 );
             }
         }
+        if matches!(ff, AnyRig::Pile(_) | AnyRig::BulkDensity(_)) {
+            let n = get("phases_timed_out");
+            if n > 0.0 {
+                crate::outln!(
+                    "  note: {n:.0} settling phase(s) ended at the {:.0} s limit with the seeds still moving: the result was taken from a bed not at rest",
+                    chufa_rigs::bulk::MAX_PHASE_S
+                );
+            }
+        }
         let shear_dt = match &ff {
             AnyRig::DirectShear(ds) if ds.shear_dt() != ds.dt => {
                 format!(", shearing at {:.2e} s", ds.shear_dt())

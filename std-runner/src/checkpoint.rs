@@ -22,8 +22,9 @@ pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
 /// level fill's strike (a version-2 state is two values short). 4: the request holds when
 /// output is written as steps or simulated seconds (`output::Every`), not as two step counts.
 /// 5: the pile's and bulk density's states hold the mass poured over the box (and the pile's
-/// the mass struck off), for `struck_mass_g`.
-pub const FORMAT_VERSION: u32 = 5;
+/// the mass struck off), for `struck_mass_g`. 6: both also hold how many settling phases
+/// timed out (`phases_timed_out`).
+pub const FORMAT_VERSION: u32 = 6;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Everything a world holds that a resume needs.

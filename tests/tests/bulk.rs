@@ -288,6 +288,8 @@ fn pile(mu: f64, mu_r: f64, seed: u64) -> (f64, f64) {
     // stopped the run without outputs).
     let struck = output(&out, "struck_mass_g");
     assert!(struck > 0.0, "struck {struck} g");
+    // Every settling phase, the run-out included, ended with the seeds at rest.
+    assert_eq!(output(&out, "phases_timed_out"), 0.0);
     (
         output(&out, "angle_of_repose_deg"),
         output(&out, "mass_in_box_g"),
@@ -339,6 +341,7 @@ fn bulk_density_lies_between_loose_and_close_packing() {
         struck + kept <= poured * 1.01,
         "{struck} + {kept} > {poured} g"
     );
+    assert_eq!(output(&out, "phases_timed_out"), 0.0);
 
     // A pour of 0.3 of the box volume settles far below the rim: the run stops in the short
     // phase with no output, instead of reporting 0.3 × the seed density as a bulk density.
@@ -347,4 +350,29 @@ fn bulk_density_lies_between_loose_and_close_packing() {
     let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
     assert!(out.outputs.is_empty(), "{:?}", out.outputs);
     assert_eq!(chufa_core::Rig::phase(&rig), chufa_rigs::bulk::SHORT_PHASE);
+}
+
+#[test]
+fn a_settling_phase_cut_off_at_its_limit_is_counted_not_taken_for_rest() {
+    let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
+    let mut rig = chufa_rigs::BulkDensity::new(b);
+    let one = Threads::new(1).unwrap();
+    let mut seen = None;
+    // 2000 steps (19 ms) into the pour the seeds fall at about 0.2 m/s, far above the rest
+    // criterion's 0.01 m/s: a phase begun 3.5 s earlier is cut off (Some(false)), one begun
+    // 50 ms earlier goes on (None, under the 0.1 s minimum).
+    execute(&mut rig, &PaperModel::default(), &one, |w, r| {
+        if w.step_count() < 2000 {
+            return true;
+        }
+        let (b, t) = (&r.open_box, w.time());
+        seen = Some((
+            b.phase_end(w, t - 3.5),
+            b.phase_end(w, t - 0.05),
+            b.at_rest(w),
+        ));
+        false
+    })
+    .unwrap();
+    assert_eq!(seen, Some((Some(false), None, false)));
 }

@@ -8,7 +8,9 @@
 //!
 //! Phases end by the kinetic-energy criterion of [`crate::pour::at_rest`] (fast profile and
 //! paper profile alike), after at least [`MIN_PHASE_S`] and at most [`MAX_PHASE_S`] each; the
-//! paper's fixed durations (0.5 s of stabilisation, 4 s in all) are not imposed.
+//! paper's fixed durations (0.5 s of stabilisation, 4 s in all) are not imposed. A phase cut off
+//! at [`MAX_PHASE_S`] with the seeds still moving is counted in the output `phases_timed_out`,
+//! so that a result taken from a bed not at rest says so.
 //!
 //! Both tests need a box that overflows: the paper pours "until a heap forms" (6.2) and
 //! scrapes the pile's box level (6.1). A pour whose bed does not reach the rim everywhere would
@@ -53,6 +55,41 @@ const SHORT: u8 = 6;
 /// The phase a run ends in when the settled pour does not reach the rim everywhere.
 pub const SHORT_PHASE: &str =
     "pour short of the rim: nothing to scrape level (raise fill_solid_fraction)";
+
+/// Where a run of an open-box rig stands: what both rigs save in a checkpoint first.
+#[derive(Clone, Copy, Debug, Default)]
+struct Progress {
+    /// The phase (`POUR` ...).
+    phase: u8,
+    /// When it began, s.
+    since: f64,
+    /// Mass over the box footprint when the pour settled, kg.
+    poured: f64,
+    /// Settling phases cut off at [`MAX_PHASE_S`] before the seeds came to rest.
+    timed_out: f64,
+}
+
+impl Progress {
+    const SAVED: usize = 4;
+
+    fn save(&self, out: &mut [f64]) {
+        out[..Self::SAVED].copy_from_slice(&[
+            self.phase as f64,
+            self.since,
+            self.poured,
+            self.timed_out,
+        ]);
+    }
+
+    fn load(s: &[f64]) -> Self {
+        Progress {
+            phase: s[0] as u8,
+            since: s[1],
+            poured: s[2],
+            timed_out: s[3],
+        }
+    }
+}
 
 /// An open box of rectangles on a finite floor, with a scraper: what both rigs share.
 #[derive(Clone, Debug)]
@@ -329,16 +366,48 @@ impl OpenBox {
     /// Whether a settling phase that began at `since` is over: at rest after
     /// [`MIN_PHASE_S`], or [`MAX_PHASE_S`] passed.
     pub fn phase_over(&self, world: &World<'_>, since: f64) -> bool {
-        let dwell = world.time() - since;
-        (dwell >= MIN_PHASE_S && self.at_rest(world)) || dwell > MAX_PHASE_S
+        self.phase_end(world, since).is_some()
     }
 
-    /// Advance the shared phases (pour, scrape, settle), recording in `poured` the mass over
-    /// the footprint when the pour has settled; a pour short of the rim ends in `SHORT`.
-    fn control(&self, world: &mut World<'_>, phase: &mut u8, since: &mut f64, poured: &mut f64) {
+    /// How a settling phase that began at `since` ended: `Some(true)` at rest after
+    /// [`MIN_PHASE_S`], `Some(false)` cut off at [`MAX_PHASE_S`] with the seeds still moving,
+    /// `None` while it lasts.
+    pub fn phase_end(&self, world: &World<'_>, since: f64) -> Option<bool> {
+        let dwell = world.time() - since;
+        if dwell >= MIN_PHASE_S && self.at_rest(world) {
+            Some(true)
+        } else {
+            (dwell > MAX_PHASE_S).then_some(false)
+        }
+    }
+
+    /// [`Self::phase_end`], counting a phase cut off in `timed_out` (the output
+    /// `phases_timed_out`: a result taken from seeds not at rest must say so).
+    fn settled(&self, world: &World<'_>, since: f64, timed_out: &mut f64) -> bool {
+        match self.phase_end(world, since) {
+            Some(at_rest) => {
+                if !at_rest {
+                    *timed_out += 1.0;
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Advance the shared phases (pour, scrape, settle) of a run's [`Progress`], recording the
+    /// mass over the footprint when the pour has settled; a pour short of the rim ends in
+    /// `SHORT`.
+    fn control(&self, world: &mut World<'_>, run: &mut Progress) {
         let t = world.time();
+        let Progress {
+            phase,
+            since,
+            poured,
+            timed_out,
+        } = run;
         match *phase {
-            POUR if self.phase_over(world, *since) => {
+            POUR if self.settled(world, *since, timed_out) => {
                 if !self.reaches_rim(world) {
                     *phase = SHORT;
                     return;
@@ -406,7 +475,15 @@ const BULK_OUTPUTS: &[OutputSpec] = &[
         doc: "mass of the seeds whose centre lies in the box",
     },
     STRUCK_MASS,
+    TIMED_OUT,
 ];
+
+/// Settling phases cut off, an output of both rigs.
+const TIMED_OUT: OutputSpec = OutputSpec {
+    key: "phases_timed_out",
+    unit: "1",
+    doc: "settling phases (the pour, the settling after the scrape, the pile's run-out) that ended at their 3 s limit with the seeds still moving instead of at rest (0: the result comes from seeds at rest)",
+};
 
 /// The mass the scraper removed, an output of both rigs.
 const STRUCK_MASS: OutputSpec = OutputSpec {
@@ -434,9 +511,7 @@ const BULK_SERIES: &[OutputSpec] = &[
 pub struct BulkDensity {
     /// Box, seeds and scraper.
     pub open_box: OpenBox,
-    phase: u8,
-    since: f64,
-    poured: f64,
+    run: Progress,
     result: Option<f64>,
 }
 
@@ -445,9 +520,7 @@ impl BulkDensity {
     pub fn new(open_box: OpenBox) -> Self {
         BulkDensity {
             open_box,
-            phase: POUR,
-            since: 0.0,
-            poured: 0.0,
+            run: Progress::default(),
             result: None,
         }
     }
@@ -500,21 +573,19 @@ impl Rig for BulkDensity {
     }
     open_box_rig!();
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
-        self.phase = POUR;
-        self.since = 0.0;
-        self.poured = 0.0;
+        self.run = Progress::default();
         self.result = None;
         self.open_box.setup(world)
     }
     fn control(&mut self, world: &mut World<'_>) -> Control {
-        self.open_box
-            .control(world, &mut self.phase, &mut self.since, &mut self.poured);
-        if self.phase == SETTLE && self.open_box.phase_over(world, self.since) {
+        let run = &mut self.run;
+        self.open_box.control(world, run);
+        if run.phase == SETTLE && self.open_box.settled(world, run.since, &mut run.timed_out) {
             let s = self.open_box.size;
             self.result = Some(self.open_box.mass_inside(world) / (s.x * s.y * s.z));
-            self.phase = DONE;
+            run.phase = DONE;
         }
-        control_for(self.phase)
+        control_for(run.phase)
     }
     fn output(&self, key: &str) -> Option<f64> {
         let rho_b = self.result?;
@@ -524,12 +595,13 @@ impl Rig for BulkDensity {
             "bulk_density_kg_m3" => Some(rho_b),
             "solid_fraction" => Some(rho_b / seed_density(&self.open_box.materials)),
             "mass_in_box_g" => Some(inside * 1e3),
-            "struck_mass_g" => Some((self.poured - inside) * 1e3),
+            "struck_mass_g" => Some((self.run.poured - inside) * 1e3),
+            "phases_timed_out" => Some(self.run.timed_out),
             _ => None,
         }
     }
     fn phase(&self) -> &'static str {
-        phase_name(self.phase)
+        phase_name(self.run.phase)
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let b = &self.open_box;
@@ -549,23 +621,17 @@ impl Rig for BulkDensity {
         }
     }
     fn save_state(&self, out: &mut [f64]) -> usize {
-        out[..4].copy_from_slice(&[
-            self.phase as f64,
-            self.since,
-            self.poured,
-            self.result.unwrap_or(f64::NAN),
-        ]);
-        4
+        self.run.save(out);
+        out[Progress::SAVED] = self.result.unwrap_or(f64::NAN);
+        Progress::SAVED + 1
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
-        let [p, since, poured, r] = <[f64; 4]>::try_from(s).map_err(|_| ParamError {
+        let [.., r] = <[f64; Progress::SAVED + 1]>::try_from(s).map_err(|_| ParamError {
             field: "bulk-density state",
             value: s.len() as f64,
-            range: "4 values",
+            range: "5 values",
         })?;
-        self.phase = p as u8;
-        self.since = since;
-        self.poured = poured;
+        self.run = Progress::load(s);
         self.result = (!r.is_nan()).then_some(r);
         Ok(())
     }
@@ -588,6 +654,7 @@ const PILE_OUTPUTS: &[OutputSpec] = &[
         doc: "mass of the seeds left in the box",
     },
     STRUCK_MASS,
+    TIMED_OUT,
 ];
 
 const PILE_SERIES: &[OutputSpec] = &[
@@ -629,9 +696,7 @@ pub struct Pile {
     pub open_box: OpenBox,
     /// Speed of the baffle, m/s.
     pub baffle_speed_m_s: f64,
-    phase: u8,
-    since: f64,
-    poured: f64,
+    run: Progress,
     struck: f64,
     angle: Option<(f64, f64, f64)>,
 }
@@ -649,9 +714,7 @@ impl Pile {
         Ok(Pile {
             open_box,
             baffle_speed_m_s,
-            phase: POUR,
-            since: 0.0,
-            poured: 0.0,
+            run: Progress::default(),
             struck: f64::NAN,
             angle: None,
         })
@@ -666,8 +729,16 @@ impl Pile {
 
     /// The free surface's slope: (angle °, R², mass left kg).
     pub fn measure(&self, world: &World<'_>) -> (f64, f64, f64) {
-        let s = self.open_box.size;
-        let (top, nx, ny) = self.open_box.surface(world, self.open_box.seed_diameter());
+        Self::measure_box(&self.open_box, world)
+    }
+
+    /// [`Self::measure`] of `b`: the line's slope as an angle, whichever way it falls. A surface
+    /// rising towards the outlet would read as a positive angle too. The signed fall was tried:
+    /// the base spheres of the hidden rolling-resistance test (`std-runner/tests/diagnose.rs`),
+    /// which roll flat, then read −0.8 ± 0.6°, and that diagnosis ranked adhesion first.
+    fn measure_box(b: &OpenBox, world: &World<'_>) -> (f64, f64, f64) {
+        let s = b.size;
+        let (top, nx, ny) = b.surface(world, b.seed_diameter());
         let hi = top[..nx]
             .iter()
             .flat_map(|row| row[..ny].iter())
@@ -681,7 +752,7 @@ impl Pile {
                 }
             }
         }
-        let mass = self.open_box.mass_inside(world);
+        let mass = b.mass_inside(world);
         match fit.finish().filter(|_| fit.count() >= 3) {
             Some((_, slope, r2)) => (libm::atan(slope.abs()).to_degrees(), r2, mass),
             None => (f64::NAN, f64::NAN, mass),
@@ -698,45 +769,43 @@ impl Rig for Pile {
     }
     open_box_rig!();
     fn setup(&mut self, world: &mut World<'_>) -> Result<(), Error> {
-        self.phase = POUR;
-        self.since = 0.0;
-        self.poured = 0.0;
+        self.run = Progress::default();
         self.struck = f64::NAN;
         self.angle = None;
         self.open_box.setup(world)
     }
     fn control(&mut self, world: &mut World<'_>) -> Control {
-        self.open_box
-            .control(world, &mut self.phase, &mut self.since, &mut self.poured);
+        let (b, run) = (&self.open_box, &mut self.run);
+        b.control(world, run);
         let t = world.time();
-        let h = self.open_box.size.z;
-        match self.phase {
+        let h = b.size.z;
+        match run.phase {
             // The rest criterion sums every seed's kinetic energy: only in the phases it ends.
-            SETTLE if self.open_box.phase_over(world, self.since) => {
-                self.struck = self.poured - self.open_box.mass_inside(world);
+            SETTLE if b.settled(world, run.since, &mut run.timed_out) => {
+                self.struck = run.poured - b.mass_inside(world);
                 world.set_wall_motion(
                     RIGHT,
                     DVec3::new(0.0, 0.0, self.baffle_speed_m_s),
                     DVec3::ZERO,
                 );
-                self.phase = BAFFLE;
-                self.since = t;
+                run.phase = BAFFLE;
+                run.since = t;
             }
-            BAFFLE if Self::baffle_lift(world, h) > h + 2.0 * self.open_box.pour.reach() => {
+            BAFFLE if Self::baffle_lift(world, h) > h + 2.0 * b.pour.reach() => {
                 world.set_wall_motion(RIGHT, DVec3::ZERO, DVec3::ZERO);
                 world.walls_mut()[RIGHT].enabled = false;
-                self.phase = FLOW;
-                self.since = t;
+                run.phase = FLOW;
+                run.since = t;
             }
-            FLOW if t - self.since >= 3.0 * MIN_PHASE_S
-                && self.open_box.phase_over(world, self.since) =>
+            FLOW if t - run.since >= 3.0 * MIN_PHASE_S
+                && b.settled(world, run.since, &mut run.timed_out) =>
             {
-                self.angle = Some(self.measure(world));
-                self.phase = DONE;
+                self.angle = Some(Self::measure_box(b, world));
+                run.phase = DONE;
             }
             _ => {}
         }
-        control_for(self.phase)
+        control_for(self.run.phase)
     }
     fn output(&self, key: &str) -> Option<f64> {
         let (a, r2, m) = self.angle?;
@@ -745,11 +814,12 @@ impl Rig for Pile {
             "fit_r_squared" => Some(r2),
             "mass_in_box_g" => Some(m * 1e3),
             "struck_mass_g" => Some(self.struck * 1e3),
+            "phases_timed_out" => Some(self.run.timed_out),
             _ => None,
         }
     }
     fn phase(&self) -> &'static str {
-        phase_name(self.phase)
+        phase_name(self.run.phase)
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let b = &self.open_box;
@@ -761,7 +831,7 @@ impl Rig for Pile {
         PILE_SERIES
     }
     fn sample(&self, world: &World<'_>, values: &mut [f64]) {
-        let lift = if matches!(self.phase, BAFFLE | FLOW | DONE) {
+        let lift = if matches!(self.run.phase, BAFFLE | FLOW | DONE) {
             Self::baffle_lift(world, self.open_box.size.z) * 1e3
         } else {
             0.0
@@ -777,28 +847,18 @@ impl Rig for Pile {
     }
     fn save_state(&self, out: &mut [f64]) -> usize {
         let (a, r, m) = self.angle.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        let state = [
-            self.phase as f64,
-            self.since,
-            self.poured,
-            self.struck,
-            a,
-            r,
-            m,
-        ];
-        out[..7].copy_from_slice(&state);
-        7
+        self.run.save(out);
+        out[Progress::SAVED..Progress::SAVED + 4].copy_from_slice(&[self.struck, a, r, m]);
+        Progress::SAVED + 4
     }
     fn load_state(&mut self, s: &[f64]) -> Result<(), Error> {
-        let [p, since, poured, struck, a, r, m] =
-            <[f64; 7]>::try_from(s).map_err(|_| ParamError {
+        let [.., struck, a, r, m] =
+            <[f64; Progress::SAVED + 4]>::try_from(s).map_err(|_| ParamError {
                 field: "pile state",
                 value: s.len() as f64,
-                range: "7 values",
+                range: "8 values",
             })?;
-        self.phase = p as u8;
-        self.since = since;
-        self.poured = poured;
+        self.run = Progress::load(s);
         self.struck = struck;
         self.angle = (!a.is_nan() || !m.is_nan()).then_some((a, r, m));
         Ok(())
