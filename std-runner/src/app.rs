@@ -1948,14 +1948,13 @@ fn drive(
                 );
             }
         }
-        if matches!(ff, AnyRig::Pile(_) | AnyRig::BulkDensity(_)) {
-            let n = get("phases_timed_out");
-            if n > 0.0 {
-                crate::outln!(
-                    "  note: {n:.0} settling phase(s) ended at the {:.0} s limit with the seeds still moving: the result was taken from a bed not at rest",
-                    chufa_rigs::bulk::MAX_PHASE_S
-                );
-            }
+        // NaN (not > 0) for the rigs without the output.
+        let timed_out = get("phases_timed_out");
+        if timed_out > 0.0 {
+            crate::outln!(
+                "  note: {timed_out:.0} settling phase(s) ended at the {:.0} s limit with the seeds still moving: the result was taken from a bed not at rest",
+                chufa_rigs::bulk::MAX_PHASE_S
+            );
         }
         let shear_dt = match &ff {
             AnyRig::DirectShear(ds) if ds.shear_dt() != ds.dt => {

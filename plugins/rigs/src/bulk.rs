@@ -344,6 +344,34 @@ impl OpenBox {
         (top, nx, ny)
     }
 
+    /// The free surface's slope as the pile measures it: (angle °, R², mass left kg). The
+    /// line's slope is read as an angle whichever way it falls, so a surface rising towards the
+    /// outlet would read as a positive angle too. The signed fall was tried: the base spheres of
+    /// the hidden rolling-resistance test (`std-runner/tests/diagnose.rs`), which roll flat, then
+    /// read −0.8 ± 0.6°, and that diagnosis ranked adhesion first.
+    pub fn surface_angle(&self, world: &World<'_>) -> (f64, f64, f64) {
+        let s = self.size;
+        let (top, nx, ny) = self.surface(world, self.seed_diameter());
+        let hi = top[..nx]
+            .iter()
+            .flat_map(|row| row[..ny].iter())
+            .copied()
+            .fold(0.0, f64::max);
+        let mut fit = LineFit::default();
+        for (i, row) in top[..nx].iter().enumerate() {
+            for &z in &row[..ny] {
+                if z > 0.1 * hi && z < 0.9 * hi {
+                    fit.add((i as f64 + 0.5) / nx as f64 * s.x, z);
+                }
+            }
+        }
+        let mass = self.mass_inside(world);
+        match fit.finish().filter(|_| fit.count() >= 3) {
+            Some((_, slope, r2)) => (libm::atan(slope.abs()).to_degrees(), r2, mass),
+            None => (f64::NAN, f64::NAN, mass),
+        }
+    }
+
     /// Whether the bed reaches the rim everywhere: in every cell of its [`Self::surface`]
     /// (cells two mean seed diameters wide, so that each holds several seeds' centres) some
     /// sphere's top lies at or above the rim.
@@ -361,12 +389,6 @@ impl OpenBox {
         at_rest(world, REST_SPEED_M_S, |p| {
             p.x > -r && p.x < s.x + r && p.y > -r && p.y < s.y + r && p.z > -r
         })
-    }
-
-    /// Whether a settling phase that began at `since` is over: at rest after
-    /// [`MIN_PHASE_S`], or [`MAX_PHASE_S`] passed.
-    pub fn phase_over(&self, world: &World<'_>, since: f64) -> bool {
-        self.phase_end(world, since).is_some()
     }
 
     /// How a settling phase that began at `since` ended: `Some(true)` at rest after
@@ -726,38 +748,6 @@ impl Pile {
             _ => f64::NAN,
         }
     }
-
-    /// The free surface's slope: (angle °, R², mass left kg).
-    pub fn measure(&self, world: &World<'_>) -> (f64, f64, f64) {
-        Self::measure_box(&self.open_box, world)
-    }
-
-    /// [`Self::measure`] of `b`: the line's slope as an angle, whichever way it falls. A surface
-    /// rising towards the outlet would read as a positive angle too. The signed fall was tried:
-    /// the base spheres of the hidden rolling-resistance test (`std-runner/tests/diagnose.rs`),
-    /// which roll flat, then read −0.8 ± 0.6°, and that diagnosis ranked adhesion first.
-    fn measure_box(b: &OpenBox, world: &World<'_>) -> (f64, f64, f64) {
-        let s = b.size;
-        let (top, nx, ny) = b.surface(world, b.seed_diameter());
-        let hi = top[..nx]
-            .iter()
-            .flat_map(|row| row[..ny].iter())
-            .copied()
-            .fold(0.0, f64::max);
-        let mut fit = LineFit::default();
-        for (i, row) in top[..nx].iter().enumerate() {
-            for &z in &row[..ny] {
-                if z > 0.1 * hi && z < 0.9 * hi {
-                    fit.add((i as f64 + 0.5) / nx as f64 * s.x, z);
-                }
-            }
-        }
-        let mass = b.mass_inside(world);
-        match fit.finish().filter(|_| fit.count() >= 3) {
-            Some((_, slope, r2)) => (libm::atan(slope.abs()).to_degrees(), r2, mass),
-            None => (f64::NAN, f64::NAN, mass),
-        }
-    }
 }
 
 impl Rig for Pile {
@@ -800,7 +790,7 @@ impl Rig for Pile {
             FLOW if t - run.since >= 3.0 * MIN_PHASE_S
                 && b.settled(world, run.since, &mut run.timed_out) =>
             {
-                self.angle = Some(Self::measure_box(b, world));
+                self.angle = Some(b.surface_angle(world));
                 run.phase = DONE;
             }
             _ => {}
