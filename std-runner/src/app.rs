@@ -9,6 +9,7 @@ use crate::checkpoint;
 use crate::output::{Every, FilesState, RunFiles};
 use crate::parallel::Threads;
 use crate::params::{self, Kind, Spec};
+use crate::pours::{Pour, PourCache};
 use crate::seeds_cli::{self, Builder};
 use crate::{Outcome, execute_from, files};
 use chufa_contact::EffectsModel;
@@ -214,6 +215,12 @@ struct RunArgs {
     /// Print the time, phase and series values to stderr every N steps (for watching a rig).
     #[arg(long, value_name = "N")]
     trace_every: Option<u64>,
+    /// Keep direct-shear pours in DIR and start from one saved there when only the normal stress
+    /// differs: the same outputs to the bit, without pouring again (not with --out or
+    /// --trace-every, which record the pour). A sweep over normal stresses shares its pour
+    /// without this.
+    #[arg(long, value_name = "DIR")]
+    pour_cache: Option<std::path::PathBuf>,
 }
 
 #[derive(Parser)]
@@ -1169,6 +1176,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         build_rig(&req)?;
         reqs.push(req);
     }
+    let pours = PourCache::new(a.pour_cache.as_deref());
     if cases.len() == 1 {
         let (code, j) = drive(
             &reqs[0],
@@ -1177,6 +1185,7 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
             a.stop_after,
             None,
             a.trace_every,
+            a.pour_cache.as_ref().map(|_| &pours),
         )?;
         print_json(a.json, j.as_ref());
         return Ok(code);
@@ -1184,7 +1193,15 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
     let (key, _) = cases[0].0.clone().expect("a sweep");
     let mut results = Vec::new();
     for req in &reqs {
-        let (code, j) = drive(req, a.threads, a.json, None, None, a.trace_every)?;
+        let (code, j) = drive(
+            req,
+            a.threads,
+            a.json,
+            None,
+            None,
+            a.trace_every,
+            Some(&pours),
+        )?;
         match j {
             Some(j) if code == ExitCode::SUCCESS => results.push(j),
             _ => return Ok(code),
@@ -1346,7 +1363,7 @@ fn resume(a: ResumeArgs) -> Result<ExitCode, BadInput> {
     let ck: RunCheckpoint = checkpoint::read(&a.checkpoint)
         .map_err(|e| BadInput(format!("{}: {e}", a.checkpoint.display())))?;
     let req = ck.run.clone();
-    let (code, j) = drive(&req, a.threads, a.json, None, Some(ck), None)?;
+    let (code, j) = drive(&req, a.threads, a.json, None, Some(ck), None, None)?;
     print_json(a.json, j.as_ref());
     Ok(code)
 }
@@ -1678,6 +1695,40 @@ fn bulk_materials(
 
 /// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
 /// from `resume`.
+/// Parameters that act only after a rig's pour: runs that differ in these alone pour the same
+/// sample to the bit and can share it ([`crate::pours`]). Direct shear's normal stress first acts
+/// on the plate lowered after the pour (its fast-profile shear speed and step follow from it, also
+/// only when shearing starts); its shear displacement sizes the flanges, which exist during the
+/// pour, so it stays in the key. `None`: the rig's runs share nothing.
+fn after_pour_keys(rig: &str) -> Option<&'static [&'static str]> {
+    match rig {
+        "direct-shear" => Some(&["normal_stress_kpa"]),
+        _ => None,
+    }
+}
+
+/// The key of `req`'s pour: the build and everything asked except [`after_pour_keys`] and what
+/// only records the run (files, checkpoints). `None` for rigs that share no pour.
+fn pour_key(req: &RunRequest) -> Result<Option<String>, BadInput> {
+    let Some(after) = after_pour_keys(&req.rig) else {
+        return Ok(None);
+    };
+    let mut params = req.params.clone();
+    params.retain(|k, _| !after.contains(&k.as_str()));
+    let key = json!({
+        "build": crate::doe_cli::build_id().map_err(BadInput)?,
+        "rig": req.rig,
+        "variety": req.variety,
+        "spheres": req.spheres,
+        "profile": req.profile,
+        "seed": req.seed,
+        "params": params,
+    });
+    Ok(Some(key.to_string()))
+}
+
+/// Run `req` to its end (or from `resume`), print or return its result. With `pours`, a pour
+/// saved for this run's key is continued from, and one that is not yet saved is saved.
 fn drive(
     req: &RunRequest,
     n_threads: usize,
@@ -1685,6 +1736,7 @@ fn drive(
     stop_after: Option<u64>,
     resume: Option<RunCheckpoint>,
     trace_every: Option<u64>,
+    pours: Option<&PourCache>,
 ) -> Result<(ExitCode, Option<Value>), BadInput> {
     if n_threads == 0 || n_threads > 256 {
         return Err(BadInput(format!(
@@ -1718,6 +1770,20 @@ fn drive(
         ff.load_state(&ck.rig_state)
             .map_err(|e| BadInput(format!("checkpoint: {e}")))?;
     }
+    // A pour is shared only by runs that record nothing of it (files, a trace) and start at the
+    // beginning.
+    let pour_key = match pours {
+        Some(_) if resume.is_none() && req.out.is_none() && trace_every.is_none() => pour_key(req)?,
+        _ => None,
+    };
+    let reused = pour_key
+        .as_deref()
+        .and_then(|k| pours.and_then(|c| c.get(k)));
+    if let Some(p) = &reused {
+        ff.load_state(&p.rig_state)
+            .map_err(|e| BadInput(format!("saved pour: {e}")))?;
+    }
+    let mut save_pour = pour_key.filter(|_| reused.is_none());
     let interrupt = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let _ = signal_hook::flag::register(sig, Arc::clone(&interrupt));
@@ -1740,6 +1806,23 @@ fn drive(
     let model = effects_model(&req.params, &table, d_eq);
     let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
         bar.update(w.step_count(), rig.max_steps(w), w.time());
+        if let (Some(cache), true) = (pours, rig.phase() != "pour") {
+            if let Some(key) = save_pour.take() {
+                let mut state = [0.0; chufa_core::MAX_RIG_STATE];
+                let n = rig.save_state(&mut state);
+                let pour = Pour {
+                    chufa_version: env!("CARGO_PKG_VERSION").to_string(),
+                    run: key,
+                    world: checkpoint::WorldState::capture(w),
+                    rig_state: state[..n].to_vec(),
+                    files: (),
+                };
+                // The cache only saves time: a pour it cannot keep is poured again next time.
+                if let Err(e) = cache.put(&pour) {
+                    eprintln!("note: the pour could not be saved for reuse: {e}");
+                }
+            }
+        }
         if let Some(every) = trace_every.filter(|&e| e > 0 && w.step_count() % e == 0) {
             let mut v = vec![0.0; rig.series().len()];
             rig.sample(w, &mut v);
@@ -1794,7 +1877,10 @@ fn drive(
         }
         true
     };
-    let start = resume.as_ref().map(|c| &c.world);
+    let start = resume
+        .as_ref()
+        .map(|c| &c.world)
+        .or(reused.as_ref().map(|p| &p.world));
     let result = match suction {
         Some(mut hooks) => {
             crate::execute_hooked(&mut ff, &model, &mut hooks, &threads, start, on_step)
@@ -1886,6 +1972,9 @@ fn drive(
     ));
     resolved.push(("seed", json!(req.seed), ""));
     let mut j = run_json(&out, &resolved);
+    if after_pour_keys(&req.rig).is_some() {
+        j["pour_reused"] = json!(reused.is_some());
+    }
     if let AnyRig::SeedMeter(m) = &ff {
         j["events"] = meter_events(m);
     }
@@ -1963,10 +2052,15 @@ fn drive(
             _ => String::new(),
         };
         crate::outln!(
-            "  {} steps of {:.2e} s{shear_dt} in {:.3} s wall time",
+            "  {} steps of {:.2e} s{shear_dt} in {:.3} s wall time{}",
             out.steps,
             ff.dt(),
-            out.wall_time_s
+            out.wall_time_s,
+            if reused.is_some() {
+                " (continued from a saved pour)"
+            } else {
+                ""
+            }
         );
         if let Some(dir) = &req.out {
             crate::outln!(

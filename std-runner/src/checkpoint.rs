@@ -169,7 +169,8 @@ impl std::fmt::Display for CheckpointError {
     }
 }
 
-fn fnv1a64(bytes: &[u8]) -> u64 {
+/// FNV-1a, 64 bits: the checksum of a checkpoint and the hash of a campaign's case files.
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= b as u64;
@@ -183,6 +184,11 @@ pub fn write<R: Serialize, F: Serialize>(
     path: &Path,
     ck: &Checkpoint<R, F>,
 ) -> std::io::Result<()> {
+    write_atomic(path, &encode(ck)?)
+}
+
+/// `ck` as the bytes of a checkpoint file.
+pub fn encode<R: Serialize, F: Serialize>(ck: &Checkpoint<R, F>) -> std::io::Result<Vec<u8>> {
     let payload = postcard::to_allocvec(ck).map_err(std::io::Error::other)?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -190,7 +196,7 @@ pub fn write<R: Serialize, F: Serialize>(
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
     out.extend_from_slice(&payload);
-    write_atomic(path, &out)
+    Ok(out)
 }
 
 /// Read and verify a checkpoint.
@@ -199,6 +205,13 @@ pub fn read<R: DeserializeOwned, F: DeserializeOwned>(
 ) -> Result<Checkpoint<R, F>, CheckpointError> {
     let bytes =
         std::fs::read(path).map_err(|e| CheckpointError::Io(format!("{}: {e}", path.display())))?;
+    decode(&bytes)
+}
+
+/// Verify and decode the bytes of a checkpoint file.
+pub fn decode<R: DeserializeOwned, F: DeserializeOwned>(
+    bytes: &[u8],
+) -> Result<Checkpoint<R, F>, CheckpointError> {
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         return Err(CheckpointError::NotACheckpoint);
     }

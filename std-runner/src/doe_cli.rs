@@ -27,6 +27,7 @@
 //! the exact content of its case file. A case whose result file exists is never run again, so an
 //! interrupted campaign resumes where it stopped when the same command is run again.
 
+use crate::checkpoint::fnv1a64;
 use crate::doe::{self, Anova, ErrorSource, FactorEffect, PathPoint, Quadratic, ResultsTable};
 use crate::files::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -1640,19 +1641,9 @@ impl Case {
     }
 }
 
-/// FNV-1a, 64 bits.
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 /// The build of the running binary: a hash of its own bytes, so that any change to the code
 /// (a rebuild) tells cached results apart from the new ones.
-fn build_id() -> Result<&'static str, String> {
+pub(crate) fn build_id() -> Result<&'static str, String> {
     static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     if let Some(id) = ID.get() {
         return Ok(id);
@@ -1717,6 +1708,8 @@ fn claim_store(store: &Path, dry_run: bool) -> Result<bool, String> {
             aside.display()
         );
     }
+    // Pours are keyed by the build: another build's are only taking room.
+    let _ = std::fs::remove_dir_all(store.join("pours"));
     std::fs::create_dir_all(store).map_err(|e| format!("{}: {e}", store.display()))?;
     crate::files::write_atomic(&stamp, format!("{id}\n").as_bytes())
         .map_err(|e| format!("{}: {e}", stamp.display()))?;
@@ -1773,7 +1766,10 @@ fn case_run(path: &Path) -> Result<ExitCode, String> {
         .arg("--profile")
         .arg(case.profile.as_str())
         .arg("--seed")
-        .arg(case.seed.to_string());
+        .arg(case.seed.to_string())
+        // The four normal stresses of one seed's direct shear pour one sample.
+        .arg("--pour-cache")
+        .arg(store.join("pours"));
     for s in &case.set {
         cmd.arg("--set").arg(s);
     }

@@ -35,6 +35,7 @@ pub mod output;
 pub mod parallel;
 pub mod params;
 pub mod plugin;
+pub(crate) mod pours;
 pub mod progress;
 pub mod seeds_cli;
 pub mod storage;

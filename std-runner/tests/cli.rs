@@ -655,3 +655,50 @@ fn a_run_that_cannot_finish_exits_3_naming_its_phase() {
         "no JSON for a run that did not finish"
     );
 }
+
+#[test]
+fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
+    // Equivalent spheres poured to a given mass and sheared 1 mm: CI size; the pour is the
+    // same at every stress, and a run continued from it must give every output of a run that
+    // poured afresh, bit for bit (an output that depended on the pour's stress, or a restore
+    // that lost a contact's history, would differ in the last digits at least).
+    let dir = std::env::temp_dir().join(format!("chufa-pours-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let shear = |sigma: &str, cache: bool| {
+        let mut c = chufa();
+        c.args([
+            "run",
+            "direct-shear",
+            "--spheres",
+            "1",
+            "--json",
+            "--set",
+            "sample_mass_g=36.1755",
+            "--set",
+            "shear_displacement_mm=1",
+            "--set",
+        ])
+        .arg(format!("normal_stress_kpa={sigma}"));
+        if cache {
+            c.arg("--pour-cache").arg(&dir);
+        }
+        succeeded(&c.output().unwrap())
+    };
+    let fresh = shear("100", false);
+    assert_eq!(fresh["pour_reused"], false);
+    // A sweep pours once, in memory.
+    let sweep = shear("50,100", false);
+    let cases = sweep["cases"].as_array().unwrap();
+    assert_eq!(cases[0]["pour_reused"], false);
+    assert_eq!(cases[1]["pour_reused"], true);
+    assert_eq!(cases[1]["outputs"], fresh["outputs"]);
+    assert_eq!(cases[1]["steps"], fresh["steps"]);
+    assert_ne!(cases[0]["outputs"], fresh["outputs"], "the stress acts");
+    // Through a folder, as a campaign's cases do.
+    assert_eq!(shear("50", true)["pour_reused"], false);
+    let reused = shear("100", true);
+    assert_eq!(reused["pour_reused"], true);
+    assert_eq!(reused["outputs"], fresh["outputs"]);
+    assert_eq!(reused["steps"], fresh["steps"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
