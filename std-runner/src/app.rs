@@ -1693,8 +1693,6 @@ fn bulk_materials(
     Ok((t, box_mat))
 }
 
-/// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
-/// from `resume`.
 /// Parameters that act only after a rig's pour: runs that differ in these alone pour the same
 /// sample to the bit and can share it ([`crate::pours`]). Direct shear's normal stress first acts
 /// on the plate lowered after the pour (its fast-profile shear speed and step follow from it, also
@@ -1727,8 +1725,9 @@ fn pour_key(req: &RunRequest) -> Result<Option<String>, BadInput> {
     Ok(Some(key.to_string()))
 }
 
-/// Run `req` to its end (or from `resume`), print or return its result. With `pours`, a pour
-/// saved for this run's key is continued from, and one that is not yet saved is saved.
+/// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
+/// from `resume`. With `pours`, a run that shares its pour ([`after_pour_keys`]) continues from
+/// the one saved for its key, or saves its own the step it leaves the pour phase.
 fn drive(
     req: &RunRequest,
     n_threads: usize,
