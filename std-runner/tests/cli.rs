@@ -627,23 +627,26 @@ fn pendulum_and_incline_run_from_the_command_line() {
     assert_eq!(j["parameters"]["plate"]["value"], "steel");
 }
 
+/// `chufa run direct-shear --json` of equivalent spheres sheared 1 mm (CI size), with `extra`.
+fn short_shear(extra: &[&str]) -> Command {
+    let mut c = chufa();
+    c.args([
+        "run",
+        "direct-shear",
+        "--spheres",
+        "1",
+        "--json",
+        "--set",
+        "shear_displacement_mm=1",
+    ])
+    .args(extra);
+    c
+}
+
 #[test]
 fn a_run_that_cannot_finish_exits_3_naming_its_phase() {
     // 8 g of seeds settle below the shear plane (10 mm): nothing to shear. Never a result.
-    let out = chufa()
-        .args([
-            "run",
-            "direct-shear",
-            "--spheres",
-            "1",
-            "--json",
-            "--set",
-            "sample_mass_g=8",
-            "--set",
-            "shear_displacement_mm=1",
-        ])
-        .output()
-        .unwrap();
+    let out = short_shear(&["--set", "sample_mass_g=8"]).output().unwrap();
     assert_eq!(out.status.code(), Some(3));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -665,20 +668,8 @@ fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     let dir = std::env::temp_dir().join(format!("chufa-pours-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let shear = |sigma: &str, cache: bool| {
-        let mut c = chufa();
-        c.args([
-            "run",
-            "direct-shear",
-            "--spheres",
-            "1",
-            "--json",
-            "--set",
-            "sample_mass_g=36.1755",
-            "--set",
-            "shear_displacement_mm=1",
-            "--set",
-        ])
-        .arg(format!("normal_stress_kpa={sigma}"));
+        let sigma = format!("normal_stress_kpa={sigma}");
+        let mut c = short_shear(&["--set", "sample_mass_g=36.1755", "--set", &sigma]);
         if cache {
             c.arg("--pour-cache").arg(&dir);
         }
@@ -700,5 +691,12 @@ fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     assert_eq!(reused["pour_reused"], true);
     assert_eq!(reused["outputs"], fresh["outputs"]);
     assert_eq!(reused["steps"], fresh["steps"]);
+    // A damaged pour file is no pour: the run pours afresh, to the same result.
+    for f in std::fs::read_dir(&dir).unwrap() {
+        std::fs::write(f.unwrap().path(), b"CHUFACK\0 cut short").unwrap();
+    }
+    let repoured = shear("100", true);
+    assert_eq!(repoured["pour_reused"], false);
+    assert_eq!(repoured["outputs"], fresh["outputs"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
