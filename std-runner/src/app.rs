@@ -1177,6 +1177,11 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         reqs.push(req);
     }
     let pours = PourCache::new(a.pour_cache.as_deref());
+    if a.pour_cache.is_some() && (a.out.is_some() || a.trace_every.is_some()) {
+        eprintln!(
+            "note: --pour-cache is not used with --out or --trace-every, which record the pour: this run pours afresh"
+        );
+    }
     if cases.len() == 1 {
         let (code, j) = drive(
             &reqs[0],
@@ -1706,15 +1711,14 @@ fn after_pour_keys(rig: &str) -> Option<&'static [&'static str]> {
 }
 
 /// The key of `req`'s pour: the build and everything asked except [`after_pour_keys`] and what
-/// only records the run (files, checkpoints). `None` for rigs that share no pour.
-fn pour_key(req: &RunRequest) -> Result<Option<String>, BadInput> {
-    let Some(after) = after_pour_keys(&req.rig) else {
-        return Ok(None);
-    };
+/// only records the run (files, checkpoints). `None` for rigs that share no pour, and when the
+/// build cannot be told (an unreadable binary): the run then pours afresh, as it always may.
+fn pour_key(req: &RunRequest) -> Option<String> {
+    let after = after_pour_keys(&req.rig)?;
     let mut params = req.params.clone();
     params.retain(|k, _| !after.contains(&k.as_str()));
     let key = json!({
-        "build": crate::doe_cli::build_id().map_err(BadInput)?,
+        "build": crate::doe_cli::build_id().ok()?,
         "rig": req.rig,
         "variety": req.variety,
         "spheres": req.spheres,
@@ -1722,7 +1726,7 @@ fn pour_key(req: &RunRequest) -> Result<Option<String>, BadInput> {
         "seed": req.seed,
         "params": params,
     });
-    Ok(Some(key.to_string()))
+    Some(key.to_string())
 }
 
 /// Run `req` to the end (or to an interruption, exit 130 with a checkpoint), from the start or
@@ -1772,7 +1776,7 @@ fn drive(
     // A pour is shared only by runs that record nothing of it (files, a trace) and start at the
     // beginning.
     let pour_key = match pours {
-        Some(_) if resume.is_none() && req.out.is_none() && trace_every.is_none() => pour_key(req)?,
+        Some(_) if resume.is_none() && req.out.is_none() && trace_every.is_none() => pour_key(req),
         _ => None,
     };
     let reused = pour_key

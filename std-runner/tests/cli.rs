@@ -661,15 +661,16 @@ fn a_run_that_cannot_finish_exits_3_naming_its_phase() {
 
 #[test]
 fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
-    // Equivalent spheres poured to a given mass and sheared 1 mm: CI size; the pour is the
-    // same at every stress, and a run continued from it must give every output of a run that
-    // poured afresh, bit for bit (an output that depended on the pour's stress, or a restore
-    // that lost a contact's history, would differ in the last digits at least).
+    // Equivalent spheres, the default level fill (the strike removes seeds in the very step the
+    // pour is saved), sheared 1 mm: CI size. The pour is the same at every stress, and a run
+    // continued from it must give every output of a run that poured afresh, bit for bit (an
+    // output that depended on the pour's stress, or a restore that lost a contact's history,
+    // would differ in the last digits at least).
     let dir = std::env::temp_dir().join(format!("chufa-pours-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let shear = |sigma: &str, cache: bool| {
         let sigma = format!("normal_stress_kpa={sigma}");
-        let mut c = short_shear(&["--set", "sample_mass_g=36.1755", "--set", &sigma]);
+        let mut c = short_shear(&["--set", &sigma]);
         if cache {
             c.arg("--pour-cache").arg(&dir);
         }
@@ -677,6 +678,7 @@ fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     };
     let fresh = shear("100", false);
     assert_eq!(fresh["pour_reused"], false);
+    assert!(fresh["outputs"]["struck_seeds"].as_f64().unwrap() > 0.0);
     // A sweep pours once, in memory.
     let sweep = shear("50,100", false);
     let cases = sweep["cases"].as_array().unwrap();
