@@ -1775,18 +1775,16 @@ fn drive(
     }
     // A pour is shared only by runs that record nothing of it (files, a trace) and start at the
     // beginning.
-    let pour_key = match pours {
+    let key = match pours {
         Some(_) if resume.is_none() && req.out.is_none() && trace_every.is_none() => pour_key(req),
         _ => None,
     };
-    let reused = pour_key
-        .as_deref()
-        .and_then(|k| pours.and_then(|c| c.get(k)));
+    let reused = key.as_deref().and_then(|k| pours.and_then(|c| c.get(k)));
     if let Some(p) = &reused {
         ff.load_state(&p.rig_state)
             .map_err(|e| BadInput(format!("saved pour: {e}")))?;
     }
-    let mut save_pour = pour_key.filter(|_| reused.is_none());
+    let mut save_pour = key.filter(|_| reused.is_none());
     let interrupt = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let _ = signal_hook::flag::register(sig, Arc::clone(&interrupt));
@@ -1809,19 +1807,10 @@ fn drive(
     let model = effects_model(&req.params, &table, d_eq);
     let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
         bar.update(w.step_count(), rig.max_steps(w), w.time());
-        if let (Some(cache), true) = (pours, rig.phase() != "pour") {
-            if let Some(key) = save_pour.take() {
-                let mut state = [0.0; chufa_core::MAX_RIG_STATE];
-                let n = rig.save_state(&mut state);
-                let pour = Pour {
-                    chufa_version: env!("CARGO_PKG_VERSION").to_string(),
-                    run: key,
-                    world: checkpoint::WorldState::capture(w),
-                    rig_state: state[..n].to_vec(),
-                    files: (),
-                };
+        if save_pour.is_some() && rig.phase() != "pour" {
+            if let (Some(cache), Some(key)) = (pours, save_pour.take()) {
                 // The cache only saves time: a pour it cannot keep is poured again next time.
-                if let Err(e) = cache.put(&pour) {
+                if let Err(e) = cache.put(&Pour::capture(key, w, rig, ())) {
                     eprintln!("note: the pour could not be saved for reuse: {e}");
                 }
             }
@@ -1856,15 +1845,7 @@ fn drive(
                 && (stop
                     || (req.checkpoint_every > 0 && step % req.checkpoint_every == 0 && step > 0))
             {
-                let mut state = [0.0; chufa_core::MAX_RIG_STATE];
-                let n = rig.save_state(&mut state);
-                let ck = RunCheckpoint {
-                    chufa_version: env!("CARGO_PKG_VERSION").to_string(),
-                    run: req.clone(),
-                    world: checkpoint::WorldState::capture(w),
-                    rig_state: state[..n].to_vec(),
-                    files: f.state(),
-                };
+                let ck = RunCheckpoint::capture(req.clone(), w, rig, f.state());
                 if let Err(e) = checkpoint::write(&f.dir().join("checkpoint.bin"), &ck) {
                     io_error = Some(e);
                     return false;

@@ -10,7 +10,7 @@
 
 use crate::files::write_atomic;
 use crate::storage::{Capacity, HeapStorage};
-use chufa_core::{Body, History, MaterialTable, Sphere, Wall, World, WorldConfig};
+use chufa_core::{Body, History, MaterialTable, Rig, Sphere, Wall, World, WorldConfig};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use std::path::Path;
 
@@ -110,6 +110,22 @@ pub struct Checkpoint<R, F> {
     pub rig_state: Vec<f64>,
     /// Series and frames collected so far.
     pub files: F,
+}
+
+impl<R, F> Checkpoint<R, F> {
+    /// The checkpoint of `world` and `rig` as they stand, for the request `run` and the files'
+    /// state `files`.
+    pub fn capture<G: Rig + ?Sized>(run: R, world: &World<'_>, rig: &G, files: F) -> Self {
+        let mut state = [0.0; chufa_core::MAX_RIG_STATE];
+        let n = rig.save_state(&mut state);
+        Checkpoint {
+            chufa_version: env!("CARGO_PKG_VERSION").to_string(),
+            run,
+            world: WorldState::capture(world),
+            rig_state: state[..n].to_vec(),
+            files,
+        }
+    }
 }
 
 /// Why a checkpoint cannot be read.
