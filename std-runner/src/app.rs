@@ -863,8 +863,16 @@ fn rig_specs(name: &str) -> Result<Vec<Spec>, BadInput> {
             v
         })
         .ok_or_else(|| {
-            BadInput(format!("unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline, seed-meter; `chufa bench` runs the settled box)"))
+            BadInput(format!(
+                "unknown rig {name:?} (valid: {}; `chufa bench` runs the settled box)",
+                rig_names().join(", ")
+            ))
         })
+}
+
+/// The names `chufa run` takes, in the order `chufa rigs` lists them.
+fn rig_names() -> Vec<&'static str> {
+    RIGS.iter().map(|(n, _, _)| *n).collect()
 }
 
 /// Any rig `chufa run` drives.
@@ -2115,7 +2123,8 @@ fn rigs(which: Option<&str>, json_out: bool) -> Result<ExitCode, BadInput> {
             let r: Vec<&Value> = all.iter().filter(|r| r["rig"] == name).collect();
             if r.is_empty() {
                 return Err(BadInput(format!(
-                    "unknown rig {name:?} (valid: direct-shear, pile, bulk-density, free-fall, pendulum, incline, settled-box)"
+                    "unknown rig {name:?} (valid: {}; settled-box, the reference problem `chufa bench` runs)",
+                    rig_names().join(", ")
                 )));
             }
             r

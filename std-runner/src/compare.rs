@@ -8,7 +8,7 @@
 //! `mean`, `sd`, `n`. A model is a TOML file (see [`Model`]); without one, the paper's calibrated
 //! model of each row's variety (Table 11).
 
-use crate::doe_cli::{CaseSpec, closest, rig_info, run_cases};
+use crate::doe_cli::{CaseSpec, closest_and_valid, rig_info, run_cases};
 use crate::validate::{Series, xy_svg};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -354,9 +354,9 @@ pub fn read_measurements(
         let quantity = at("quantity").map(|c| c.1.to_string()).unwrap_or_default();
         if !outputs.contains(&quantity) {
             return Err(format!(
-                "{file}: line {line}, column {} (quantity): {quantity:?} is not an output of {rig} (closest: {})",
+                "{file}: line {line}, column {} (quantity): {quantity:?} is not an output of {rig} ({})",
                 idx("quantity").unwrap_or(0) + 1,
-                closest(&quantity, outputs)
+                closest_and_valid(&quantity, outputs)
             ));
         }
         let mut conditions = BTreeMap::new();
@@ -366,9 +366,9 @@ pub fn read_measurements(
             }
             if !params.contains(c) {
                 return Err(format!(
-                    "{file}: line 1, column {} ({c}): not a parameter of {rig} (closest: {})",
+                    "{file}: line 1, column {} ({c}): not a parameter of {rig} ({})",
                     k + 1,
-                    closest(c, params)
+                    closest_and_valid(c, params)
                 ));
             }
             conditions.insert(c.clone(), num(c)?.unwrap_or(f64::NAN));

@@ -1845,7 +1845,7 @@ pub(crate) fn rig_info(rig: &str) -> Result<RigInfo, String> {
         let err = String::from_utf8_lossy(&out.stderr);
         let err = err.trim();
         let err = err.strip_prefix("error: ").unwrap_or(err);
-        return Err(format!("--rig {rig}: {err}"));
+        return Err(err.to_string());
     }
     let v: Value = serde_json::from_slice(&out.stdout)
         .map_err(|e| format!("`chufa rigs {rig} --json` printed no JSON: {e}"))?;
@@ -1960,6 +1960,16 @@ fn check_value(p: &RigParam, text: &str) -> Result<(), String> {
 }
 
 /// The three valid names closest to `name`.
+/// The three valid names nearest `name` (by edit distance), then every valid name: what an
+/// error about a misspelt name shows, so that the user needs no second command to see them.
+pub(crate) fn closest_and_valid(name: &str, valid: &[String]) -> String {
+    format!(
+        "closest: {}; valid: {}",
+        closest(name, valid),
+        valid.join(", ")
+    )
+}
+
 pub(crate) fn closest(name: &str, valid: &[String]) -> String {
     let mut ranked: Vec<(usize, &str)> = valid
         .iter()
@@ -2153,7 +2163,7 @@ fn run_campaign(design: &Design, c: &CampaignArgs) -> Result<ExitCode, String> {
     let store = c.store.as_deref().ok_or(
         "--run needs --store DIR: the campaign folder (cases, results and the gathered CSVs)",
     )?;
-    let info = rig_info(rig)?;
+    let info = rig_info(rig).map_err(|e| format!("--rig {rig}: {e}"))?;
     let fixed = validate_campaign(design, c, rig, &info)?;
     let spheres = c
         .spheres

@@ -109,17 +109,26 @@ fn compare_finds_the_row_the_model_misses() {
 fn bad_measurement_files_name_line_and_column() {
     let d = scratch("bad");
     for (text, needle) in [
+        // Each misspelt name is answered with the valid ones, so that no second command is needed.
         (
             "rig,variety,quantity,mean,sd,n\nno-rig,jinong1,restitution,1,1,1\n",
-            "line 2, column 1 (rig)",
+            "line 2, column 1 (rig): unknown rig \"no-rig\" (valid: direct-shear, pile, bulk-density, free-fall, pendulum, seed-meter, incline;",
         ),
         (
             "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,bounce,1,1,1\n",
-            "line 2, column 3 (quantity)",
+            "line 2, column 3 (quantity): \"bounce\" is not an output of free-fall (closest: ",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,bounce,1,1,1\n",
+            "valid: restitution, ",
         ),
         (
             "rig,variety,height,quantity,mean,sd,n\nfree-fall,jinong1,5,restitution,1,1,1\n",
-            "column 3 (height): not a parameter",
+            "column 3 (height): not a parameter of free-fall (closest: ",
+        ),
+        (
+            "rig,variety,height,quantity,mean,sd,n\nfree-fall,jinong1,5,restitution,1,1,1\n",
+            "; valid: drop_height_mm, plate, ",
         ),
         (
             "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,abc,1,1\n",
