@@ -657,6 +657,20 @@ const BULK_MATERIALS: &[Spec] = &[
         doc: "seed-box water bridge volume per contact",
     },
     Spec {
+        key: "moisture_pct",
+        unit: "%",
+        default: "measured",
+        kind: number(0.0, false, 100.0, true),
+        doc: "seed moisture content, wet basis (measured: Table 1); with surface_water_fraction it sets the water bridges",
+    },
+    Spec {
+        key: "surface_water_fraction",
+        unit: "1",
+        default: "0",
+        kind: number(0.0, false, 1.0, false),
+        doc: "fraction of the seeds' water on their skins, shared among 6 bridges a seed (sets both bridge_volume_nl from moisture_pct and the seed mass; 0: the paper's moisture is inside the tubers)",
+    },
+    Spec {
         key: "seed_seed.epsd_rolling_friction",
         unit: "1",
         default: "0",
@@ -1427,6 +1441,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         ))
     })?;
     let (seed, orientation, d_eq) = seed_model(variety, req)?;
+    bridge_volumes_nl(variety, &req.params)?;
     let mut smallest = seed
         .spheres
         .iter()
@@ -1614,16 +1629,48 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     Ok((rig, d_eq))
 }
 
+/// The water bridge volumes (seed–seed, seed–box) a run's parameters ask for, nL: the two
+/// `bridge_volume_nl` keys, or, with `surface_water_fraction` above 0, the volume the seeds'
+/// surface water makes at `moisture_pct` ([`chufa_contact::bridge::volume_from_moisture_m3`],
+/// from the variety's mean seed mass, Table 1) for both. Setting both ways is refused: each
+/// alone says what every bridge holds.
+fn bridge_volumes_nl(
+    variety: &dyn Variety,
+    p: &std::collections::BTreeMap<String, params::Param>,
+) -> Result<(f64, f64), BadInput> {
+    let n = |k: &str| params::number(p, k).unwrap_or(0.0);
+    let given = (
+        n("seed_seed.bridge_volume_nl"),
+        n("seed_box.bridge_volume_nl"),
+    );
+    let f = n("surface_water_fraction");
+    if f == 0.0 {
+        return Ok(given);
+    }
+    if given != (0.0, 0.0) {
+        return Err(BadInput(format!(
+            "surface_water_fraction = {f} derives the bridge volumes from moisture_pct, and seed_seed.bridge_volume_nl = {} / seed_box.bridge_volume_nl = {} set them by hand: set one way only",
+            given.0, given.1
+        )));
+    }
+    let mc = params::number(p, "moisture_pct").unwrap_or(variety.moisture_pct());
+    let mass_kg = variety.thousand_seed_weight_g() * 1e-6;
+    let v = chufa_contact::bridge::volume_from_moisture_m3(mass_kg, mc, f) * 1e12;
+    Ok((v, v))
+}
+
 /// The contact model of a run: the paper's, with the effects its parameters switch on, and the
 /// plugins' effects after them.
-/// `table` and `largest_radius_m` bound how far JKR contacts reach.
+/// `table` and `largest_radius_m` bound how far JKR contacts reach; `bridges_nl` are the water
+/// bridge volumes ([`bridge_volumes_nl`]).
 fn effects_model(
     p: &std::collections::BTreeMap<String, params::Param>,
     table: &chufa_core::MaterialTable,
     largest_radius_m: f64,
+    bridges_nl: (f64, f64),
 ) -> (EffectsModel, crate::plugin::UserSlot) {
     (
-        builtin_effects(p, table, largest_radius_m),
+        builtin_effects(p, table, largest_radius_m, bridges_nl),
         crate::plugin::UserSlot::from_params(|k| params::number(p, k)),
     )
 }
@@ -1632,6 +1679,7 @@ fn builtin_effects(
     p: &std::collections::BTreeMap<String, params::Param>,
     table: &chufa_core::MaterialTable,
     largest_radius_m: f64,
+    bridges_nl: (f64, f64),
 ) -> EffectsModel {
     let n = |k: &str| params::number(p, k).unwrap_or(0.0);
     // The softest pair breaks JKR contacts at the widest gap.
@@ -1663,10 +1711,7 @@ fn builtin_effects(
             particle_j_m2: n("seed_seed.adhesion_j_m2"),
             wall_j_m2: n("seed_box.adhesion_j_m2"),
         },
-        chufa_contact::LiquidBridge::water(
-            n("seed_seed.bridge_volume_nl") * 1e-12,
-            n("seed_box.bridge_volume_nl") * 1e-12,
-        ),
+        chufa_contact::LiquidBridge::water(bridges_nl.0 * 1e-12, bridges_nl.1 * 1e-12),
     )
 }
 
@@ -1812,7 +1857,8 @@ fn drive(
     // The seed's mean equivalent *diameter* as the largest radius, on purpose: no sphere of a
     // clump comes near it (the axes are within some tens of per cent of d_eq), and the JKR
     // reach grows only as R*^(1/3), so the bound lists pairs 26 % further out than needed.
-    let model = effects_model(&req.params, &table, d_eq);
+    let bridges = bridge_volumes_nl(variety, &req.params)?;
+    let model = effects_model(&req.params, &table, d_eq, bridges);
     let on_step = |w: &chufa_core::World<'_>, rig: &AnyRig| {
         bar.update(w.step_count(), rig.max_steps(w), w.time());
         if save_pour.is_some() && rig.phase() != "pour" {

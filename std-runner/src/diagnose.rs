@@ -134,6 +134,17 @@ pub const EFFECTS: &[EffectDef] = &[
         presence: Presence::ZeroIsAbsent,
     },
     EffectDef {
+        name: "moisture_bridges",
+        doc: "water bridges from the seeds' moisture: the fraction of their water on their skins, shared among 6 bridges a seed, so that rows at a higher moisture_pct hold larger bridges (offered instead of liquid_bridge when the rows vary moisture_pct)",
+        keys: &["surface_water_fraction"],
+        lo: 0.0,
+        // 0.025 of Jinong 1's water makes the liquid_bridge candidate's largest bridges
+        // (1000 nL), the probe its probe (20 nL).
+        hi: 0.025,
+        probe: 5e-4,
+        presence: Presence::ZeroIsAbsent,
+    },
+    EffectDef {
         name: "size_spread",
         doc: "seed volume spread as a multiple of the measured one (Table 2), offered for monodisperse models",
         keys: &["size_spread"],
@@ -954,9 +965,28 @@ pub fn diagnose(
     let mut absent = Vec::new();
     let mut retuned_effects = Vec::new();
     let keys = common_keys(meas)?;
+    // Bridges: from the moisture when the rows vary it and the model sets no volume by hand
+    // (the two ways exclude each other), of one volume otherwise (at one moisture the two fits
+    // are the same).
+    let mut by_moisture = meas
+        .iter()
+        .any(|m| m.conditions.contains_key("moisture_pct"))
+        && keys.iter().any(|k| k == "surface_water_fraction");
+    if by_moisture {
+        for v in &vs {
+            for k in ["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"] {
+                by_moisture &= base_value(meas, model, &a.store, v, k)? == 0.0;
+            }
+        }
+    }
+    let other_bridges = if by_moisture {
+        "liquid_bridge"
+    } else {
+        "moisture_bridges"
+    };
     for e in &effects {
         // Effects the rows' rigs do not have (the key is not a parameter) are not candidates.
-        if !keys.iter().any(|k| k == e.keys[0]) {
+        if !keys.iter().any(|k| k == e.keys[0]) || e.name == other_bridges {
             continue;
         }
         let mut on = false;

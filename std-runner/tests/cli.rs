@@ -557,6 +557,21 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             vec!["run", "direct-shear", "--set", "shear_displacement_mm=0.2"],
             "shear_displacement_mm",
         ),
+        (
+            vec!["run", "pile", "--set", "moisture_pct=100"],
+            "moisture_pct = 100 is outside the valid range [0, 100)",
+        ),
+        (
+            vec![
+                "run",
+                "bulk-density",
+                "--set",
+                "surface_water_fraction=0.001",
+                "--set",
+                "seed_seed.bridge_volume_nl=5",
+            ],
+            "seed_seed.bridge_volume_nl = 5 / seed_box.bridge_volume_nl = 0 set them by hand: set one way only",
+        ),
     ] {
         let out = chufa().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");

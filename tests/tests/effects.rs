@@ -170,6 +170,34 @@ fn leave_wall(bridge: &LiquidBridge, v0: f64) -> Option<f64> {
 }
 
 #[test]
+fn bridges_from_moisture_hold_the_surface_water_and_no_more() {
+    use chufa_contact::bridge::{BRIDGES_PER_SEED, WATER_DENSITY_KG_M3, volume_from_moisture_m3};
+    // Jinong 1 (Table 1: 427 g per thousand seeds, 28.8 % moisture) with a thousandth of its
+    // water on the skin: 2 × 0.001 × 0.288 × 4.27e-4 kg / (998.2 kg/m³ × 6) = 41.066 nL
+    // (to the 6 digits written).
+    let v = volume_from_moisture_m3(4.27e-4, 28.8, 1e-3);
+    assert!((v - 4.10659e-11).abs() < 1e-16, "{v}");
+    // Conservation: N seeds hold N Z / 2 bridges (each shared by two), and together they hold
+    // exactly the seeds' surface water, at any moisture; rounding only (1e-12 relative).
+    for (mass, mc, f) in [
+        (4.27e-4, 28.8, 1e-3),
+        (8.09e-4, 35.8, 0.02),
+        (4.06e-4, 0.0, 0.5),
+    ] {
+        let n = 1000.0;
+        let held = n * BRIDGES_PER_SEED / 2.0 * volume_from_moisture_m3(mass, mc, f);
+        let surface = n * f * mc / 100.0 * mass / WATER_DENSITY_KG_M3;
+        assert!(
+            (held - surface).abs() <= 1e-12 * surface.max(1e-30),
+            "{held} {surface}"
+        );
+    }
+    // Twice the moisture, twice the bridge: the reach a diagnosis fits grows with it.
+    let wet = volume_from_moisture_m3(4.27e-4, 57.6, 1e-3);
+    assert!((wet / v - 2.0).abs() < 1e-12);
+}
+
+#[test]
 fn liquid_bridge_takes_its_rupture_energy_from_a_ball_that_leaves_and_holds_a_slower_one() {
     // The work to break the bridge is W = ∫₀^Sc F(s) ds (Simpson, 20 000 intervals: exact far
     // below the bound). A ball leaving at v0 above √(2W/m) keeps √(v0² − 2W/m); below, it comes

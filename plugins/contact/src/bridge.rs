@@ -28,6 +28,27 @@ use chufa_core::{Capabilities, ContactForce, ContactGeometry, ContactModel, Hist
 /// Surface tension of water at 20 °C, N/m.
 pub const WATER_SURFACE_TENSION_N_M: f64 = 0.0728;
 
+/// Density of water at 20 °C, kg/m³.
+pub const WATER_DENSITY_KG_M3: f64 = 998.2;
+
+/// Bridges a seed shares its surface water among: the sphere contacts of a seed in a loose
+/// packing (a coordination number of 4–6 for frictional particles; 6 is taken, so that the
+/// volume per bridge is the smaller one).
+pub const BRIDGES_PER_SEED: f64 = 6.0;
+
+/// The volume of each bridge when seeds of `seed_mass_kg` at `moisture_pct` (wet basis: water
+/// mass over seed mass, %) carry `surface_fraction` of their water on their skins and share it
+/// equally among [`BRIDGES_PER_SEED`] bridges, each bridge held by two seeds:
+/// V = 2 f (MC/100) m / (ρ_w Z), m³. Jinong 1 (0.427 g, 28.8 %) with f = 0.001: 41.07 nL.
+///
+/// The simplifications of [`LiquidBridge`] apply, and one more: the water a seed holds inside
+/// (the paper's moisture content is measured by oven drying, which counts it) forms no bridges
+/// unless a fraction of it is on the surface, so `surface_fraction` is the unknown a diagnosis fits.
+pub fn volume_from_moisture_m3(seed_mass_kg: f64, moisture_pct: f64, surface_fraction: f64) -> f64 {
+    2.0 * surface_fraction * 0.01 * moisture_pct * seed_mass_kg
+        / (WATER_DENSITY_KG_M3 * BRIDGES_PER_SEED)
+}
+
 /// Liquid bridges of one volume per contact kind, with one liquid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiquidBridge {
