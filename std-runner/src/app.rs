@@ -1800,6 +1800,15 @@ fn drive(
         )));
     }
     let (mut ff, d_eq) = build_rig(req)?;
+    if let AnyRig::DirectShear(ds) = &ff {
+        let i = ds.inertial_number();
+        if i >= chufa_rigs::direct_shear::QUASI_STATIC_INERTIAL_NUMBER {
+            eprintln!(
+                "note: the shear's inertial number is {i:.2e}, at or above the quasi-static {} (the paper's 0.002 m/s and the fast profile stay below it): the strength may carry a rate effect",
+                chufa_rigs::direct_shear::QUASI_STATIC_INERTIAL_NUMBER
+            );
+        }
+    }
     // The seed meter's release and landing records do not fit a checkpoint's rig state: refuse
     // what would resume into a wrong run rather than write it.
     let resumable = !matches!(ff, AnyRig::SeedMeter(_));

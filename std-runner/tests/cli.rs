@@ -586,6 +586,38 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
 }
 
 #[test]
+fn a_shear_above_the_quasi_static_inertial_number_is_noted() {
+    // At 1 m/s the 20 mm box shears at I = 0.036 (ρ 1340 kg/m³, d 9 mm, σ 200 kPa); the fast
+    // profile's own speed keeps I at 5e-4. One step is enough: the note comes before the run.
+    let d = std::env::temp_dir().join(format!("chufa-inertial-{}", std::process::id()));
+    let run = |extra: &[&str]| {
+        let mut c = chufa();
+        c.args([
+            "run",
+            "direct-shear",
+            "--spheres",
+            "1",
+            "--stop-after",
+            "1",
+            "--out",
+        ])
+        .arg(&d)
+        .args(extra);
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(130), "{extra:?}");
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let fast = run(&["--set", "shear_speed_m_s=1"]);
+    assert!(
+        fast.contains("note: the shear's inertial number is 3.")
+            && fast.contains("above the quasi-static 0.001"),
+        "{fast}"
+    );
+    assert!(!run(&[]).contains("inertial number"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
 fn a_blow_up_exits_3_with_a_diagnosis() {
     // A seed of 0.1 MPa dropped 100 mm overlaps the plate by more than the 20 % guard.
     let out = chufa()

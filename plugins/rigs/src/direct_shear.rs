@@ -40,6 +40,11 @@ pub const WINDOW_M: f64 = 2.5e-4;
 pub const SERVO_GAIN_M_S: f64 = 0.02;
 /// Servo integral time, s.
 pub const SERVO_INTEGRAL_S: f64 = 0.02;
+/// The inertial number below which a shear is quasi-static (GDR MiDi 2004): the friction law
+/// μ(I) = μs + (μ2 − μs)/(I0/I + 1) with I0 ≈ 0.28 and μ2 − μs ≈ 0.26 then exceeds μs by under
+/// 0.001. The fast profile shears at half of it; a faster shear is run but noted.
+pub const QUASI_STATIC_INERTIAL_NUMBER: f64 = 1e-3;
+
 /// Servo speed cap, m/s.
 pub const SERVO_MAX_M_S: f64 = 0.05;
 /// Time constant of the plate stress filter, s.
