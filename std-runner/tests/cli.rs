@@ -557,6 +557,31 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             vec!["run", "direct-shear", "--set", "shear_displacement_mm=0.2"],
             "shear_displacement_mm",
         ),
+        // A box smaller than a seed, and every rig's speeds of zero.
+        (
+            vec!["run", "pile", "--set", "box_mm=12"],
+            "box size (smallest side, mm) = 12 is outside the valid range at least four seed reaches",
+        ),
+        (
+            vec!["run", "bulk-density", "--set", "box_height_mm=15"],
+            "box size (smallest side, mm) = 15",
+        ),
+        (
+            vec!["run", "pile", "--set", "baffle_speed_m_s=0"],
+            "baffle_speed_m_s = 0 is outside the valid range (0, 20]",
+        ),
+        (
+            vec!["run", "bulk-density", "--set", "scraper_speed_m_s=0"],
+            "scraper_speed_m_s = 0 is outside the valid range (0, 20]",
+        ),
+        (
+            vec!["run", "incline", "--set", "tilt_rate_deg_s=0"],
+            "tilt_rate_deg_s = 0 is outside the valid range (0, 30]",
+        ),
+        (
+            vec!["run", "pendulum", "--set", "release_height_mm=0"],
+            "release_height_mm = 0 is outside the valid range (0, 2000]",
+        ),
         (
             vec!["run", "pile", "--set", "moisture_pct=100"],
             "moisture_pct = 100 is outside the valid range [0, 100)",
@@ -733,6 +758,25 @@ fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     assert_eq!(cases[1]["pour_reused"], true);
     assert_eq!(cases[1]["outputs"], fresh["outputs"]);
     assert_eq!(cases[1]["steps"], fresh["steps"]);
+    // The sweep's Mohr–Coulomb line (Table 6's keys) through two stresses is the line through
+    // the two peaks: tan φ = Δτ/Δσ, c = τ − σ tan φ (least squares is exact; rounding only).
+    let tau = |k: usize| {
+        cases[k]["outputs"]["max_shear_stress_kpa"]
+            .as_f64()
+            .unwrap()
+    };
+    let tan_phi = (tau(1) - tau(0)) / 50.0;
+    let (c, phi) = (
+        sweep["outputs"]["cohesion_kpa"].as_f64().unwrap(),
+        sweep["outputs"]["internal_friction_angle_deg"]
+            .as_f64()
+            .unwrap(),
+    );
+    assert!((phi - tan_phi.atan().to_degrees()).abs() < 1e-9, "{phi}");
+    assert!(
+        (c - (tau(0) - 50.0 * tan_phi)).abs() < 1e-9 * tau(0).abs(),
+        "{c}"
+    );
     assert_ne!(cases[0]["outputs"], fresh["outputs"], "the stress acts");
     // Through a folder, as a campaign's cases do.
     assert_eq!(shear("50", true)["pour_reused"], false);
