@@ -306,7 +306,13 @@ fn angle_of_repose_rises_with_friction_and_rolling_resistance_holds_seeds_back()
     let (smooth, m_smooth) = pile(0.1, 0.05, 1);
     let (rough, m_rough) = pile(0.8, 0.05, 1);
     let (_, m_rolling) = pile(0.8, 0.3, 1);
+    // Without rolling resistance spheres roll: however rough, the heap runs flat.
+    let (rolling_free, _) = pile(0.8, 0.0, 1);
     assert!(rough > smooth + 8.0, "μs 0.8: {rough}°, μs 0.1: {smooth}°");
+    assert!(
+        rough > rolling_free + 8.0,
+        "μr 0.05: {rough}°, μr 0: {rolling_free}°"
+    );
     assert!(
         m_smooth < m_rough && m_rough + 5.0 < m_rolling,
         "mass left {m_smooth} < {m_rough} < {m_rolling} g"
