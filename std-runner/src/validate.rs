@@ -714,7 +714,7 @@ pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
     if a.quick {
         md.push_str(" --quick");
     }
-    md.push_str("` (cases cached in its store; a second call reruns nothing). Every number below is a simulation of this release; the paper's numbers are quoted with their table.\n\n");
+    md.push_str("` (cases cached in its store; a second call reruns nothing). Every number below is a simulation of this release; the paper's numbers are quoted with their table. Parts marked \"added by hand\" (between `<!-- by hand -->` comments) are runs this command does not make; regenerating keeps them in their sections.\n\n");
     inputs_section(&c, &mut md)?;
     table10_section(&c, &mut md, &plots)?;
     table6_section(&c, &mut md, &plots)?;
@@ -725,8 +725,134 @@ pub fn validate(a: ValidateArgs) -> Result<ExitCode, String> {
         "---\nThis call took {:.0} s of wall time (cached cases cost nothing).",
         started.elapsed().as_secs_f64()
     );
+    // Runs made by hand (more seeds, controls) are kept: nothing a person added is lost.
+    let kept = match std::fs::read_to_string(&a.out) {
+        Ok(old) => by_hand_blocks(&old),
+        Err(_) => Vec::new(),
+    };
+    let md = keep_by_hand(&md, &kept);
     crate::files::write_atomic(&a.out, md.as_bytes())
         .map_err(|e| format!("{}: {e}", a.out.display()))?;
-    crate::outln!("wrote {} and {}/", a.out.display(), plots.display());
+    crate::outln!(
+        "wrote {} and {}/ ({} block(s) written by hand kept)",
+        a.out.display(),
+        plots.display(),
+        kept.len()
+    );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Opens a block of the report written by hand (runs `chufa validate` does not make, such as
+/// more seeds or a control): regenerating the report keeps it in its section.
+pub const BY_HAND_OPEN: &str = "<!-- by hand -->";
+/// Closes a block opened by [`BY_HAND_OPEN`].
+pub const BY_HAND_CLOSE: &str = "<!-- /by hand -->";
+
+/// The section a line opens, as its number (`"2"` for `## 2. Against EDEM ...`), so that a
+/// retitled section still finds its blocks.
+fn section_of(line: &str) -> Option<&str> {
+    let rest = line.strip_prefix("## ")?;
+    Some(rest.split_once('.').map_or(rest, |(n, _)| n).trim())
+}
+
+/// The by-hand blocks of a report (markers included), each with its section number ("" before
+/// any section). An unclosed block runs to the end of the report.
+fn by_hand_blocks(old: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut section = String::new();
+    let mut block: Option<String> = None;
+    for line in old.lines() {
+        if let Some(b) = &mut block {
+            b.push_str(line);
+            b.push('\n');
+            if line.trim() == BY_HAND_CLOSE {
+                out.push((section.clone(), block.take().unwrap_or_default()));
+            }
+        } else if line.trim() == BY_HAND_OPEN {
+            block = Some(format!("{line}\n"));
+        } else if let Some(n) = section_of(line) {
+            section = n.to_string();
+        }
+    }
+    if let Some(mut b) = block {
+        b.push_str(BY_HAND_CLOSE);
+        b.push('\n');
+        out.push((section, b));
+    }
+    out
+}
+
+/// `new` with every block put back at the end of its section: before the next `## ` heading or
+/// the closing `---` line. A block whose section the new report lacks goes at its end.
+fn keep_by_hand(new: &str, blocks: &[(String, String)]) -> String {
+    if blocks.is_empty() {
+        return new.to_string();
+    }
+    let mut out =
+        String::with_capacity(new.len() + blocks.iter().map(|b| b.1.len() + 1).sum::<usize>());
+    let mut section: Option<String> = None;
+    let mut placed = vec![false; blocks.len()];
+    let mut flush = |out: &mut String, section: &Option<String>, placed: &mut [bool]| {
+        for (i, (s, b)) in blocks.iter().enumerate() {
+            if !placed[i] && section.as_deref() == Some(s.as_str()) {
+                out.push_str(b);
+                out.push('\n');
+                placed[i] = true;
+            }
+        }
+    };
+    for line in new.lines() {
+        let next = section_of(line);
+        if next.is_some() || line == "---" {
+            flush(&mut out, &section, &mut placed);
+            section = next.map(str::to_string);
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    flush(&mut out, &section, &mut placed);
+    let left: Vec<&str> = blocks
+        .iter()
+        .zip(&placed)
+        .filter(|(_, p)| !**p)
+        .map(|(b, _)| b.1.as_str())
+        .collect();
+    if !left.is_empty() {
+        out.push_str("\n## Kept from the previous report (its sections are gone)\n\n");
+        for b in left {
+            out.push_str(b);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OLD: &str = "# Validation report\n\n## 2. Against EDEM\n\ngenerated 2\n\n<!-- by hand -->\nsix seeds\n<!-- /by hand -->\n\n## 4. Piles\n\ngenerated 4\n\n## 5. Profiles\n\n<!-- by hand -->\nmore pours\n<!-- /by hand -->\n\n## 9. Gone\n\n<!-- by hand -->\norphan\n<!-- /by hand -->\n---\nThis call took 1 s.\n";
+
+    #[test]
+    fn a_regenerated_report_keeps_what_was_written_by_hand_in_its_section() {
+        let blocks = by_hand_blocks(OLD);
+        assert_eq!(blocks.len(), 3);
+        assert_eq!(blocks[0].0, "2");
+        assert_eq!(blocks[1].0, "5");
+        let new = "# Validation report\n\n## 2. Against EDEM, retitled\n\nnew 2\n\n## 4. Piles\n\nnew 4\n\n## 5. Profiles\n\nnew 5\n\n---\nThis call took 2 s.\n";
+        let kept = keep_by_hand(new, &blocks);
+        let at = |t: &str| kept.find(t).unwrap_or_else(|| panic!("{t:?} lost: {kept}"));
+        // Each block after its section's generated text and before the next section.
+        assert!(at("new 2") < at("six seeds") && at("six seeds") < at("## 4."));
+        assert!(at("new 5") < at("more pours") && at("more pours") < at("---"));
+        // A block whose section is gone is still there, after the report.
+        assert!(at("This call took 2 s.") < at("orphan"));
+        // Regenerating the regenerated report keeps each block once.
+        let again = keep_by_hand(new, &by_hand_blocks(&kept));
+        assert_eq!(again.matches("six seeds").count(), 1);
+        assert_eq!(again.matches("more pours").count(), 1);
+        assert_eq!(again.matches("orphan").count(), 1);
+        // Without blocks nothing changes.
+        assert_eq!(keep_by_hand(new, &[]), new);
+    }
 }
