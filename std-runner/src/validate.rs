@@ -244,7 +244,7 @@ fn inputs_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
             v.seed_restitution(),
             0.02,
         ));
-        for plate in [Surface::Steel, Surface::Pmma] {
+        for plate in [Surface::Steel, Surface::Pmma, Surface::Copper] {
             let mu = v.surface_friction(plate);
             let start = (mu.atan().to_degrees() - 3.0).max(0.0);
             specs.push(c.case(
