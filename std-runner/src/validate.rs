@@ -792,7 +792,7 @@ fn keep_by_hand(new: &str, blocks: &[(String, String)]) -> String {
         String::with_capacity(new.len() + blocks.iter().map(|b| b.1.len() + 1).sum::<usize>());
     let mut section: Option<String> = None;
     let mut placed = vec![false; blocks.len()];
-    let mut flush = |out: &mut String, section: &Option<String>, placed: &mut [bool]| {
+    let flush = |out: &mut String, section: &Option<String>, placed: &mut [bool]| {
         for (i, (s, b)) in blocks.iter().enumerate() {
             if !placed[i] && section.as_deref() == Some(s.as_str()) {
                 out.push_str(b);
