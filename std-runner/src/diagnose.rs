@@ -187,6 +187,23 @@ pub fn all_effects() -> Vec<EffectDef> {
     EFFECTS.iter().chain(plugins).copied().collect()
 }
 
+/// The bridge candidate a diagnosis leaves out, the other being the one it considers: bridges
+/// from the moisture (`moisture_bridges`) when the rows vary `moisture_pct` or the model has its
+/// bridges so, unless the model sets bridge volumes by hand (a run refuses both ways at once);
+/// bridges of one volume (`liquid_bridge`) otherwise, since at one moisture the two fits are the
+/// same.
+fn skipped_bridges(
+    rows_vary_moisture: bool,
+    fraction_set: bool,
+    volumes_set: bool,
+) -> &'static str {
+    if (rows_vary_moisture || fraction_set) && !volumes_set {
+        "liquid_bridge"
+    } else {
+        "moisture_bridges"
+    }
+}
+
 /// The discrete candidate: more filling spheres (the next count of the paper's models).
 pub const SHAPE_RESOLUTION: &str = "shape_resolution";
 
@@ -965,25 +982,23 @@ pub fn diagnose(
     let mut absent = Vec::new();
     let mut retuned_effects = Vec::new();
     let keys = common_keys(meas)?;
-    // Bridges: from the moisture when the rows vary it and the model sets no volume by hand
-    // (the two ways exclude each other), of one volume otherwise (at one moisture the two fits
-    // are the same).
-    let mut by_moisture = meas
-        .iter()
-        .any(|m| m.conditions.contains_key("moisture_pct"))
-        && keys.iter().any(|k| k == "surface_water_fraction");
-    if by_moisture {
+    // Bridges: from the moisture when the rows vary it or the model has them so, and the
+    // model sets no volume by hand (a run refuses both ways at once); of one volume otherwise
+    // (at one moisture the two fits are the same).
+    let mut other_bridges = "moisture_bridges";
+    if keys.iter().any(|k| k == "surface_water_fraction") {
+        let vary = meas
+            .iter()
+            .any(|m| m.conditions.contains_key("moisture_pct"));
+        let (mut fraction, mut volumes) = (false, false);
         for v in &vs {
+            fraction |= base_value(meas, model, &a.store, v, "surface_water_fraction")? != 0.0;
             for k in ["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"] {
-                by_moisture &= base_value(meas, model, &a.store, v, k)? == 0.0;
+                volumes |= base_value(meas, model, &a.store, v, k)? != 0.0;
             }
         }
+        other_bridges = skipped_bridges(vary, fraction, volumes);
     }
-    let other_bridges = if by_moisture {
-        "liquid_bridge"
-    } else {
-        "moisture_bridges"
-    };
     for e in &effects {
         // Effects the rows' rigs do not have (the key is not a parameter) are not candidates.
         if !keys.iter().any(|k| k == e.keys[0]) || e.name == other_bridges {
@@ -1499,6 +1514,20 @@ pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bridges_come_from_the_moisture_only_where_it_varies_or_the_model_has_them_so() {
+        // (rows vary moisture_pct, model's surface_water_fraction > 0, bridge volumes by hand)
+        assert_eq!(skipped_bridges(false, false, false), "moisture_bridges");
+        assert_eq!(skipped_bridges(true, false, false), "liquid_bridge");
+        assert_eq!(skipped_bridges(false, true, false), "liquid_bridge");
+        // Volumes set by hand: re-tuning moves them, and a fraction on top would be refused.
+        assert_eq!(skipped_bridges(true, false, true), "moisture_bridges");
+        // Both candidates are real effects with parameters of the bulk rigs.
+        for name in ["moisture_bridges", "liquid_bridge"] {
+            assert!(EFFECTS.iter().any(|e| e.name == name));
+        }
+    }
 
     #[test]
     fn bounded_least_squares_pins_a_parameter_at_its_bound() {
