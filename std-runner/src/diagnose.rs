@@ -1406,7 +1406,8 @@ pub struct SynthArgs {
     /// The first run seed (keep it apart from the seeds a diagnosis runs, 1, 2, 3, ...).
     #[arg(long, default_value_t = 1001)]
     pub first_seed: u64,
-    /// Extra measurement noise, % of each mean (added to the mean and to the sd).
+    /// Instrument noise, % of each mean, on each measurement: the row's mean moves by it over
+    /// √n, its sd gains it in quadrature.
     #[arg(long, default_value_t = 0.0)]
     pub noise_pct: f64,
     /// Seed of that noise.
@@ -1485,11 +1486,7 @@ pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
     s.push_str(",quantity,mean,sd,n\n");
     let z = normals(a.noise_seed, meas.len());
     for ((m, p), z) in meas.iter().zip(&p).zip(z) {
-        let noise = a.noise_pct / 100.0 * p.mean.abs();
-        let mean = p.mean + z * noise;
-        let sd = (p.sd * p.sd + noise * noise)
-            .sqrt()
-            .max(1e-6 * p.mean.abs().max(1e-9));
+        let (mean, sd) = with_instrument_noise(p.mean, p.sd, p.k, a.noise_pct, z);
         let _ = write!(s, "{},{}", m.rig, m.variety);
         if spheres {
             let _ = write!(s, ",{}", m.spheres.map_or(String::new(), |n| n.to_string()));
@@ -1511,9 +1508,36 @@ pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A row's mean and sd after instrument noise of `pct` % of the mean on each of its `k`
+/// measurements; `z` is one standard normal draw for the row.
+///
+/// The noise is per measurement, so the mean moves by `z · noise / √k` and the sd gains `noise`
+/// in quadrature: the row's standard error sd/√k then covers the shift, as it would for a
+/// real instrument. (Until 2026-12 the mean moved by the whole `z · noise`, √k times more than
+/// its sd admitted, which made the data's z-scores and fitted intervals too tight.)
+fn with_instrument_noise(mean: f64, sd: f64, k: usize, pct: f64, z: f64) -> (f64, f64) {
+    let noise = pct / 100.0 * mean.abs();
+    let shifted = mean + z * noise / (k.max(1) as f64).sqrt();
+    let sd = (sd * sd + noise * noise)
+        .sqrt()
+        .max(1e-6 * mean.abs().max(1e-9));
+    (shifted, sd)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn instrument_noise_moves_the_mean_by_its_standard_error() {
+        // 2 % of 100 on each of 4 measurements: the mean of 4 moves by 2/√4 = 1 per unit z,
+        // the sd of one measurement grows from 3 to √(9 + 4).
+        let (m, sd) = with_instrument_noise(100.0, 3.0, 4, 2.0, 1.0);
+        assert!((m - 101.0).abs() < 1e-12, "{m}");
+        assert!((sd - 13f64.sqrt()).abs() < 1e-12, "{sd}");
+        // No noise, no change.
+        assert_eq!(with_instrument_noise(100.0, 3.0, 4, 0.0, 1.7), (100.0, 3.0));
+    }
 
     #[test]
     fn bridges_come_from_the_moisture_only_where_it_varies_or_the_model_has_them_so() {
