@@ -1,7 +1,8 @@
 //! `chufa diagnose` on data with a hidden effect, as a user runs it: measurements made by
 //! `chufa synth` with an effect switched on that the base model lacks (other seeds than the
-//! diagnosis runs, so the data carry their own packing noise), then diagnose, `--apply` and
-//! compare; and a decoy made by the base model itself.
+//! diagnosis runs, so the data carry their own packing noise, plus 2 % instrument noise), then
+//! diagnose, `--apply` and compare; data that re-tuning explains; and a decoy made by the base
+//! model itself.
 //!
 //! CI size: equivalent-sphere seeds of Jinong 1 in the full-size rigs, fast profile, the
 //! direct shear cut to 6 mm of displacement (the peak comes at 3–5 mm) and a 60 mm pile box.
@@ -11,7 +12,7 @@
 //! Likewise the samples are poured to a given mass (`sample_mass_g` = 36.1755, 45 % of the box
 //! volume in solid seed, the rig's default before the level fill) rather than struck level:
 //! these tests are about the diagnosis, and their tuned noise levels were measured on it.
-//! The three tests share one campaign store and run one at a time (each diagnosis runs two
+//! The tests share one campaign store and run one at a time (each diagnosis runs two
 //! simulations at a time, the machine has two cores).
 
 use serde_json::Value;
@@ -71,6 +72,18 @@ fn shear_template(d: &Path) -> &'static str {
     "shear.csv"
 }
 
+/// A small pile (60 mm box) and bulk density (50 mm box): angle of repose and bulk density.
+fn heap_template(d: &Path) -> &'static str {
+    std::fs::write(
+        d.join("heap.csv"),
+        "rig,variety,spheres,box_mm,box_length_mm,box_height_mm,fill_solid_fraction,quantity,mean,sd,n\n\
+         pile,jinong1,1,60,,,0.55,angle_of_repose_deg,1,1,1\n\
+         bulk-density,jinong1,1,,50,50,0.65,bulk_density_kg_m3,1,1,1\n",
+    )
+    .unwrap();
+    "heap.csv"
+}
+
 /// A hidden-effect case.
 struct Hidden<'a> {
     /// Measurement template (conditions and quantities).
@@ -81,6 +94,8 @@ struct Hidden<'a> {
     base: &'a str,
     /// `--effects`.
     effects: &'a str,
+    /// Measured replicates per row (`synth --replicates`).
+    data_replicates: &'a str,
     /// The effect hidden, its parameter and value.
     effect: &'a str,
     key: &'a str,
@@ -94,6 +109,7 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
         truth,
         base,
         effects,
+        data_replicates,
         effect,
         key,
         value,
@@ -102,7 +118,18 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
     std::fs::write(d.join("base.toml"), base).unwrap();
     let meas = format!("{effect}.csv");
     run(
-        &["synth", template, "--model", "truth.toml", "--out", &meas],
+        &[
+            "synth",
+            template,
+            "--model",
+            "truth.toml",
+            "--noise-pct",
+            "2",
+            "--replicates",
+            data_replicates,
+            "--out",
+            &meas,
+        ],
         d,
     );
     let new = format!("{effect}.toml");
@@ -137,6 +164,7 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
         before["rmse"].as_f64().unwrap(),
         after["rmse"].as_f64().unwrap(),
     );
+    eprintln!("{effect}: {key} {fitted} ± {unc}, rmse {b} -> {a}");
     assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
     g
 }
@@ -149,7 +177,10 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     // Adhesion (constant pull-off, 400 J/m², a pull-off of 5.6 N between two mean seeds): the
     // poured sample stays loose at low stress (25.4 against 21.5 mm at 25 kPa) and gains
     // strength at 25–100 kPa; raising the friction steepens the whole locus instead, and
-    // linear cohesion (∝ overlap) acts mostly at high stress.
+    // linear cohesion (∝ overlap) acts mostly at high stress. Eight measured replicates: with
+    // four, the 2 % instrument noise pulls the fit to 230 ± 92 J/m² (measured), since the
+    // loaded height that tells adhesion apart moves by only 4 mm at 25 kPa; with eight it is
+    // 455 ± 122 and the RMSE falls from 1.23 to 0.61 sd (a ratio of 0.49: close to the limit).
     let g = hidden(
         &d,
         &Hidden {
@@ -157,6 +188,7 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
             truth: "spheres = 1\n[parameters]\n\"seed_seed.adhesion_j_m2\" = 400\n",
             base: "spheres = 1\nreplicates = 4\n",
             effects: "adhesion,cohesion",
+            data_replicates: "8",
             effect: "adhesion",
             key: "seed_seed.adhesion_j_m2",
             value: 400.0,
@@ -178,13 +210,7 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
 fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let d = dir();
-    std::fs::write(
-        d.join("heap.csv"),
-        "rig,variety,spheres,box_mm,box_length_mm,box_height_mm,fill_solid_fraction,quantity,mean,sd,n\n\
-         pile,jinong1,1,60,,,0.55,angle_of_repose_deg,1,1,1\n\
-         bulk-density,jinong1,1,,50,50,0.65,bulk_density_kg_m3,1,1,1\n",
-    )
-    .unwrap();
+    let t = heap_template(&d);
     // Spheres without rolling resistance roll flat (angles of 0–1°); with μr = 0.04 on every
     // contact they stand at about 25°. Re-tuning friction cannot stop a sphere rolling. The
     // fills are the rigs' defaults before 0.8 (the noise levels and docs/diagnose.md were
@@ -192,10 +218,11 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
     hidden(
         &d,
         &Hidden {
-            template: "heap.csv",
+            template: t,
             truth: "spheres = 1\n[parameters]\n\"seed_seed.rolling_friction\" = 0.04\n\"seed_box.rolling_friction\" = 0.04\n",
             base: "spheres = 1\nreplicates = 3\n[parameters]\n\"seed_seed.rolling_friction\" = 0\n\"seed_box.rolling_friction\" = 0\n",
             effects: "rolling_resistance,adhesion",
+            data_replicates: "4",
             effect: "rolling_resistance",
             key: "seed_seed.rolling_friction",
             value: 0.04,
@@ -231,6 +258,102 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
     let rmse = |k: usize| steps[k]["rmse"].as_f64().unwrap();
     assert!(rmse(steps.len() - 1) <= 0.5 * rmse(0), "{j:#}");
     assert!(d.join("improve/error.svg").exists() && d.join("improve/final.toml").exists());
+}
+
+#[test]
+fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = dir();
+    let t = heap_template(&d);
+    // The data differ from the calibrated model only in a parameter it has: seed–seed rolling
+    // friction 0.02 instead of 0.05 (a pile of 20° instead of 29°), with 2 % instrument noise.
+    // Adhesion can only steepen the pile and loosen the box, so re-tuning must win and
+    // `--apply` writes the re-tuned model. (Seed–seed sliding friction 0.25 instead of 0.55
+    // was tried first: the pile and the box barely move, the data agree with the model.)
+    std::fs::write(
+        d.join("rolling.toml"),
+        "spheres = 1\n[parameters]\n\"seed_seed.rolling_friction\" = 0.02\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("calibrated.toml"), "spheres = 1\nreplicates = 3\n").unwrap();
+    run(
+        &[
+            "synth",
+            t,
+            "--model",
+            "rolling.toml",
+            "--noise-pct",
+            "2",
+            "--out",
+            "rolling.csv",
+        ],
+        &d,
+    );
+    let g = json(
+        &[
+            "diagnose",
+            "rolling.csv",
+            "--model",
+            "calibrated.toml",
+            "--effects",
+            "adhesion",
+            "--json",
+            "--apply",
+            "retuned.toml",
+        ],
+        &d,
+    );
+    assert_eq!(
+        g["agrees"], false,
+        "the data must disagree with the model: {g:#}"
+    );
+    assert_eq!(g["verdict"], "none", "{g:#}");
+    let c = &g["candidates"];
+    assert_eq!(c[0]["name"], "retune", "re-tuning ranked first: {g:#}");
+    let adhesion = c
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "adhesion")
+        .unwrap();
+    assert_eq!(adhesion["significant"], false, "{g:#}");
+    // Re-tuning recovers the rolling friction within its stated uncertainty, and below the
+    // model's 0.05 (the interval alone is as wide as the value: two rows, two parameters).
+    let key = "seed_seed.rolling_friction";
+    let (mu, unc) = (
+        c[0]["fitted"][key].as_f64().unwrap(),
+        c[0]["uncertainty"][key].as_f64().unwrap(),
+    );
+    assert!(
+        (mu - 0.02).abs() <= unc && mu < 0.05,
+        "{key}: fitted {mu} ± {unc}, truth 0.02, model 0.05"
+    );
+    let before = json(
+        &[
+            "compare",
+            "rolling.csv",
+            "--model",
+            "calibrated.toml",
+            "--json",
+        ],
+        &d,
+    );
+    let after = json(
+        &[
+            "compare",
+            "rolling.csv",
+            "--model",
+            "retuned.toml",
+            "--json",
+        ],
+        &d,
+    );
+    let (b, a) = (
+        before["rmse"].as_f64().unwrap(),
+        after["rmse"].as_f64().unwrap(),
+    );
+    eprintln!("retune: {key} {mu} ± {unc}, rmse {b} -> {a}");
+    assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
 }
 
 #[test]
