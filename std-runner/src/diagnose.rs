@@ -1299,7 +1299,8 @@ pub struct ImproveArgs {
     /// At most this many effects added.
     #[arg(long, default_value_t = 3)]
     pub steps: usize,
-    /// Folder for the model of each step (step_N.toml), improve.json and error.svg.
+    /// Folder for the model of each step (step_N.toml), final.toml, improve.json and
+    /// error.svg (`--apply NEW.toml` writes the final model there as well).
     #[arg(long, default_value = "target/improve")]
     pub out: PathBuf,
 }
@@ -1365,6 +1366,10 @@ pub fn improve_cmd(a: ImproveArgs) -> Result<ExitCode, String> {
     }
     let final_model = a.out.join("final.toml");
     write_model(&final_model, &model, "# chufa improve: the final model\n")?;
+    // `--apply` means for the loop what it means for one diagnosis: the model it ends with.
+    if let Some(path) = &a.diagnose.apply {
+        write_model(path, &model, "# chufa improve --apply: the final model\n")?;
+    }
     let series: Vec<Series<'_>> = vec![("rmse (units of the measured sd)", "#1f77b4", errs)];
     let svg = xy_svg(
         "chufa improve: the error after each step",

@@ -240,6 +240,8 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             "rolling_resistance,adhesion",
             "--out",
             "improve",
+            "--apply",
+            "improved.toml",
         ],
         &d,
     ))
@@ -258,6 +260,13 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
     let rmse = |k: usize| steps[k]["rmse"].as_f64().unwrap();
     assert!(rmse(steps.len() - 1) <= 0.5 * rmse(0), "{j:#}");
     assert!(d.join("improve/error.svg").exists() && d.join("improve/final.toml").exists());
+    // `--apply` writes the same final model (below its own header line).
+    let body = |f: &str| {
+        let t = std::fs::read_to_string(d.join(f)).unwrap();
+        t.lines().skip(1).collect::<Vec<_>>().join("\n")
+    };
+    assert_eq!(body("improved.toml"), body("improve/final.toml"));
+    assert!(body("improved.toml").contains("rolling_friction"));
 }
 
 #[test]
