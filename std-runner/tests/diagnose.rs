@@ -84,6 +84,49 @@ fn heap_template(d: &Path) -> &'static str {
     "heap.csv"
 }
 
+/// `chufa synth TEMPLATE --model MODEL` with 2 % instrument noise and `replicates` measured
+/// seeds per row, into `out`.
+fn synth(d: &Path, template: &str, model: &str, replicates: &str, out: &str) {
+    run(
+        &[
+            "synth",
+            template,
+            "--model",
+            model,
+            "--noise-pct",
+            "2",
+            "--replicates",
+            replicates,
+            "--out",
+            out,
+        ],
+        d,
+    );
+}
+
+/// The candidate called `name` in a diagnosis.
+fn candidate<'a>(g: &'a Value, name: &str) -> &'a Value {
+    g["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap_or_else(|| panic!("no candidate {name}: {g:#}"))
+}
+
+/// `chufa compare` RMSE of `meas` under the model `before` and under `after`; asserts that it
+/// fell by at least half (the criterion) and returns both.
+fn rmse_halves(d: &Path, meas: &str, before: &str, after: &str) -> (f64, f64) {
+    let rmse = |model: &str| {
+        json(&["compare", meas, "--model", model, "--json"], d)["rmse"]
+            .as_f64()
+            .unwrap()
+    };
+    let (b, a) = (rmse(before), rmse(after));
+    assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
+    (b, a)
+}
+
 /// A hidden-effect case.
 struct Hidden<'a> {
     /// Measurement template (conditions and quantities).
@@ -117,21 +160,7 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
     std::fs::write(d.join("truth.toml"), truth).unwrap();
     std::fs::write(d.join("base.toml"), base).unwrap();
     let meas = format!("{effect}.csv");
-    run(
-        &[
-            "synth",
-            template,
-            "--model",
-            "truth.toml",
-            "--noise-pct",
-            "2",
-            "--replicates",
-            data_replicates,
-            "--out",
-            &meas,
-        ],
-        d,
-    );
+    synth(d, template, "truth.toml", data_replicates, &meas);
     let new = format!("{effect}.toml");
     let g = json(
         &[
@@ -158,14 +187,8 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
     );
     // The interval must say something: narrower than the value itself.
     assert!(unc < value, "{key}: ± {unc} against {value}");
-    let before = json(&["compare", &meas, "--model", "base.toml", "--json"], d);
-    let after = json(&["compare", &meas, "--model", &new, "--json"], d);
-    let (b, a) = (
-        before["rmse"].as_f64().unwrap(),
-        after["rmse"].as_f64().unwrap(),
-    );
+    let (b, a) = rmse_halves(d, &meas, "base.toml", &new);
     eprintln!("{effect}: {key} {fitted} ± {unc}, rmse {b} -> {a}");
-    assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
     g
 }
 
@@ -194,14 +217,10 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
             value: 400.0,
         },
     );
-    let retune = g["candidates"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "retune")
-        .unwrap();
     assert!(
-        retune["explained_fraction"].as_f64().unwrap()
+        candidate(&g, "retune")["explained_fraction"]
+            .as_f64()
+            .unwrap()
             < g["candidates"][0]["explained_fraction"].as_f64().unwrap()
     );
 }
@@ -285,19 +304,7 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
     )
     .unwrap();
     std::fs::write(d.join("calibrated.toml"), "spheres = 1\nreplicates = 3\n").unwrap();
-    run(
-        &[
-            "synth",
-            t,
-            "--model",
-            "rolling.toml",
-            "--noise-pct",
-            "2",
-            "--out",
-            "rolling.csv",
-        ],
-        &d,
-    );
+    synth(&d, t, "rolling.toml", "4", "rolling.csv");
     let g = json(
         &[
             "diagnose",
@@ -319,13 +326,7 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
     assert_eq!(g["verdict"], "none", "{g:#}");
     let c = &g["candidates"];
     assert_eq!(c[0]["name"], "retune", "re-tuning ranked first: {g:#}");
-    let adhesion = c
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "adhesion")
-        .unwrap();
-    assert_eq!(adhesion["significant"], false, "{g:#}");
+    assert_eq!(candidate(&g, "adhesion")["significant"], false, "{g:#}");
     // Re-tuning recovers the rolling friction within its stated uncertainty, and below the
     // model's 0.05 (the interval alone is as wide as the value: two rows, two parameters).
     let key = "seed_seed.rolling_friction";
@@ -337,32 +338,8 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
         (mu - 0.02).abs() <= unc && mu < 0.05,
         "{key}: fitted {mu} ± {unc}, truth 0.02, model 0.05"
     );
-    let before = json(
-        &[
-            "compare",
-            "rolling.csv",
-            "--model",
-            "calibrated.toml",
-            "--json",
-        ],
-        &d,
-    );
-    let after = json(
-        &[
-            "compare",
-            "rolling.csv",
-            "--model",
-            "retuned.toml",
-            "--json",
-        ],
-        &d,
-    );
-    let (b, a) = (
-        before["rmse"].as_f64().unwrap(),
-        after["rmse"].as_f64().unwrap(),
-    );
+    let (b, a) = rmse_halves(&d, "rolling.csv", "calibrated.toml", "retuned.toml");
     eprintln!("retune: {key} {mu} ± {unc}, rmse {b} -> {a}");
-    assert!(a <= 0.5 * b, "rmse {b} -> {a}: fell by less than half");
 }
 
 #[test]
@@ -372,19 +349,7 @@ fn a_decoy_made_by_the_base_model_gives_the_verdict_none() {
     let t = shear_template(&d);
     std::fs::write(d.join("plain.toml"), "spheres = 1\nreplicates = 4\n").unwrap();
     // The base model's own data, from other seeds and with 2 % instrument noise on top.
-    run(
-        &[
-            "synth",
-            t,
-            "--model",
-            "plain.toml",
-            "--noise-pct",
-            "2",
-            "--out",
-            "decoy.csv",
-        ],
-        &d,
-    );
+    synth(&d, t, "plain.toml", "4", "decoy.csv");
     let diagnose = [
         "diagnose",
         "decoy.csv",
