@@ -84,6 +84,29 @@ pub const TABLE10: [(f64, f64); 5] = [
     (0.55, 122.88),
 ];
 
+/// The paper's Table 8 (its Plackett–Burman screen run in EDEM), as the ANOVA tests read it.
+const TABLE8_CSV: &str = include_str!("../tests/fixtures/pb_table8.csv");
+
+/// EDEM's own scatter, from the paper's ANOVA: the error mean square of Table 9 (the three dummy
+/// columns, 3 df), recomputed from Table 8, and the screen's main effect of seed–seed μs (factor
+/// C) with its standard error 2 √(MS / runs). A Table 8 value is a mean of three EDEM runs, and so
+/// is a Table 10 value, so √MS is the standard deviation of either (an upper bound: interactions
+/// aliased onto the dummies count as error too). Returns (sd, effect, its standard error), kPa.
+fn edem_scatter() -> Option<(f64, f64, f64)> {
+    let table = crate::doe::read_results_csv(TABLE8_CSV).ok()?;
+    let dummies = ["I1", "I2", "I3"].map(String::from);
+    let a = crate::doe::anova_two_level(&table, "Y", &dummies).ok()?;
+    let ms = a.mean_square_error();
+    let c = a.factor("C")?;
+    Some((ms.sqrt(), c.effect, 2.0 * (ms / a.runs as f64).sqrt()))
+}
+
+/// How many combined standard deviations `mean` (of `n` runs with sample sd `sd`) lies from
+/// `reference` (with sd `reference_sd`).
+fn z_score(mean: f64, sd: f64, n: usize, reference: f64, reference_sd: f64) -> f64 {
+    (mean - reference) / (sd * sd / n as f64 + reference_sd * reference_sd).sqrt()
+}
+
 /// Table 7's 0-level for the factors Table 10 holds fixed, as `--set` strings.
 const ZERO_LEVEL: [&str; 7] = [
     "seed_box.static_friction=0.4",
@@ -301,6 +324,13 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let (mut overlaps, mut heights, mut masses) = (Vec::new(), Vec::new(), Vec::new());
     // Rolling creep numbers of the shear (README, "Rolling creep"), per series.
     let mut creep: Vec<Vec<f64>> = Vec::new();
+    let scatter = edem_scatter();
+    let edem_sd = scatter.map_or(f64::NAN, |s| s.0);
+    // z of the main path's points against EDEM, and its rise from the first to the last μs with
+    // the standard error of that difference.
+    let mut zs: Vec<f64> = Vec::new();
+    let mut rise_se = f64::NAN;
+    let mut first_se = f64::NAN;
     let clump_label = format!(
         "{}-sphere seeds, PMMA box, μ 0.4 (Table 7 0-level)",
         c.spheres
@@ -350,7 +380,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         let mut points = Vec::new();
         let _ = writeln!(
             table,
-            "\n**{label}**\n\n| μs | chufa max shear stress, kPa (mean ± sd of {} seeds) | EDEM (Table 10) | chufa / EDEM | error against the measured {measured} kPa | residual stress, kPa |\n| --- | --- | --- | --- | --- | --- |",
+            "\n**{label}**\n\n| μs | chufa max shear stress, kPa (mean ± sd of {} seeds) | EDEM (Table 10) | chufa / EDEM | z against EDEM (± {edem_sd:.1} kPa) | error against the measured {measured} kPa | residual stress, kPa |\n| --- | --- | --- | --- | --- | --- | --- |",
             c.a.seeds
         );
         for (k, (mu, edem)) in path.iter().enumerate() {
@@ -365,9 +395,19 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
                 .collect();
             let (m, sd) = mean_sd(&peaks);
             points.push((*mu, m, sd));
+            let z = z_score(m, sd, peaks.len(), *edem, edem_sd);
+            if curves.is_empty() {
+                zs.push(z);
+                let se = sd / (peaks.len() as f64).sqrt();
+                if k == 0 {
+                    first_se = se;
+                } else {
+                    rise_se = (first_se * first_se + se * se).sqrt();
+                }
+            }
             let _ = writeln!(
                 table,
-                "| {mu} | {} | {edem} | {:.2} | {:+.1} % | {} |",
+                "| {mu} | {} | {edem} | {:.2} | {z:+.2} | {:+.1} % | {} |",
                 mean_sd_text(&peaks, c.a.seeds, 1),
                 m / edem,
                 100.0 * (m - measured) / measured,
@@ -457,6 +497,23 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         c.spheres,
         span(&creep[2]),
     );
+    if let Some((sd, effect, effect_se)) = scatter {
+        let edem_rise = TABLE10[4].1 - TABLE10[0].1;
+        let chufa_rise = last(0) - end(0, 0);
+        let _ = writeln!(
+            why,
+            "\n**How exact EDEM's numbers are.** The paper's ANOVA holds EDEM's own scatter: Table 9's error term (the three dummy columns, recomputed from Table 8 by `chufa anova std-runner/tests/fixtures/pb_table8.csv --response Y`) is {:.1} kPa², so a value of Table 8 or Table 10 (each a mean of three EDEM runs) has a standard deviation of about {sd:.1} kPa, {:.0} % of 50.73 at μs 0.15 and {:.0} % of 122.88 at 0.55 (an upper bound: interactions aliased onto the dummies count as error too). A band of ±15 % is finer than that at the low end of the path. Against it chufa's points lie {:+.2} to {:+.2} combined sd from EDEM's (z in the table). The rise with μs agrees better than the level: chufa's strength rises {chufa_rise:+.1} ± {:.1} kPa from μs 0.15 to 0.55, EDEM's path {edem_rise:+.1} ± {:.1} and EDEM's own screen (Table 8, the main effect of C, the six runs at 0.55 against the six at 0.15) {effect:+.1} ± {effect_se:.1}: {:.2} and {:.2} combined sd apart.\n",
+            sd * sd,
+            100.0 * sd / TABLE10[0].1,
+            100.0 * sd / TABLE10[4].1,
+            lo(&zs),
+            hi(&zs),
+            rise_se,
+            2f64.sqrt() * sd,
+            (chufa_rise - edem_rise) / (rise_se * rise_se + 2.0 * sd * sd).sqrt(),
+            (chufa_rise - effect) / (rise_se * rise_se + effect_se * effect_se).sqrt(),
+        );
+    }
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(
         md,
@@ -830,6 +887,26 @@ fn keep_by_hand(new: &str, blocks: &[(String, String)]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edem_scatter_is_the_papers_own_error_term() {
+        let (sd, effect, se) = edem_scatter().expect("Table 8 analyses");
+        // Table 9 prints F = SS / MS to four digits: MS = 7051.12 / 10.77 (C) gives
+        // sd 25.587 kPa, uncertain by 0.005 / 10.77 = 0.05 % (0.012 kPa) through F's rounding.
+        assert!((sd - (7051.12f64 / 10.77).sqrt()).abs() < 0.015, "{sd}");
+        // The effect of C from Table 8 by hand: mean of the six μs = 0.55 runs minus the six at
+        // 0.15, 118.2747 − 69.7941 kPa (rounding of the table's 4-6 digits: 1e-4).
+        assert!((effect - 48.4807).abs() < 1e-3, "{effect}");
+        assert!((se - 2.0 * (sd * sd / 12.0).sqrt()).abs() < 1e-12, "{se}");
+    }
+
+    #[test]
+    fn z_score_combines_the_standard_error_with_the_references_sd() {
+        // Six runs of sd 6 (standard error √6) against 10 ± √10: a gap of 4 over √16.
+        let z = z_score(14.0, 6.0, 6, 10.0, 10f64.sqrt());
+        assert!((z - 1.0).abs() < 1e-12, "{z}");
+        assert!(z_score(6.0, 6.0, 6, 10.0, 10f64.sqrt()) < 0.0);
+    }
 
     const OLD: &str = "# Validation report\n\n## 2. Against EDEM\n\ngenerated 2\n\n<!-- by hand -->\nsix seeds\n<!-- /by hand -->\n\n## 4. Piles\n\ngenerated 4\n\n## 5. Profiles\n\n<!-- by hand -->\nmore pours\n<!-- /by hand -->\n\n## 9. Gone\n\n<!-- by hand -->\norphan\n<!-- /by hand -->\n---\nThis call took 1 s.\n";
 
