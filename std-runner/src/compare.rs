@@ -621,6 +621,11 @@ pub(crate) fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
             pts.first().map_or(0.0, |p| p.0),
             pts.last().map_or(1.0, |p| p.0),
         );
+        // A condition every row shares (a protocol setting such as the shear displacement)
+        // cannot show where the model fails: no plot of one column of points.
+        if x0 == x1 {
+            continue;
+        }
         let series: Vec<Series<'_>> = vec![
             ("z", "#d62728", pts),
             ("z = +2", "#7f7f7f", vec![(x0, 2.0, 0.0), (x1, 2.0, 0.0)]),

@@ -20,12 +20,13 @@ fn compare_finds_the_row_the_model_misses() {
     // 0.80 ± 0.01 from 200 mm fails by far (z ≈ -35).
     let d = scratch("free-fall");
     let meas = d.join("m.csv");
-    // Conditions are numbers: the drop height (the plate stays steel).
+    // Conditions are numbers: the drop height (the plate stays steel), and a Poisson ratio
+    // both rows share (the paper's 0.4), which gets no residual plot.
     std::fs::write(
         &meas,
-        "rig,variety,spheres,drop_height_mm,quantity,mean,sd,n\n\
-         free-fall,jinong1,1,100,restitution,0.65,0.01,5\n\
-         free-fall,jinong1,1,200,restitution,0.80,0.01,5\n",
+        "rig,variety,spheres,drop_height_mm,seed.poisson_ratio,quantity,mean,sd,n\n\
+         free-fall,jinong1,1,100,0.4,restitution,0.65,0.01,5\n\
+         free-fall,jinong1,1,200,0.4,restitution,0.80,0.01,5\n",
     )
     .unwrap();
     let model = d.join("model.toml");
@@ -70,6 +71,7 @@ fn compare_finds_the_row_the_model_misses() {
     }
     assert!(d.join("plots/parity.svg").is_file());
     assert!(d.join("plots/residuals_drop_height_mm.svg").is_file());
+    assert!(!d.join("plots/residuals_seed.poisson_ratio.svg").exists());
 
     // A store another build filled (here: its stamp changed and its results forged to e = 0.99)
     // is not believed: its results are moved aside and the cases rerun with this build.
