@@ -107,6 +107,43 @@ fn z_score(mean: f64, sd: f64, n: usize, reference: f64, reference_sd: f64) -> f
     (mean - reference) / (sd * sd / n as f64 + reference_sd * reference_sd).sqrt()
 }
 
+/// The paragraph that holds chufa's Table 10 path against EDEM's own scatter: `path` holds one
+/// (mean, sd, runs) per μs of [`TABLE10`], in its order. `None` when the scatter cannot be had
+/// or the path is not whole.
+fn scatter_paragraph(path: &[(f64, f64, usize)]) -> Option<String> {
+    let (sd, effect, effect_se) = edem_scatter()?;
+    if path.len() != TABLE10.len() || path.iter().any(|p| !p.0.is_finite() || p.2 == 0) {
+        return None;
+    }
+    let zs: Vec<f64> = path
+        .iter()
+        .zip(TABLE10)
+        .map(|(&(m, s, n), (_, edem))| z_score(m, s, n, edem, sd))
+        .collect();
+    let (first, last) = (path[0], path[path.len() - 1]);
+    let se = |p: (f64, f64, usize)| p.1 / (p.2 as f64).sqrt();
+    let rise_se = se(first).hypot(se(last));
+    let chufa_rise = last.0 - first.0;
+    let edem_rise = TABLE10[4].1 - TABLE10[0].1;
+    let lo = zs.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(format!(
+        "\n**How exact EDEM's numbers are.** The paper's ANOVA holds EDEM's own scatter: Table 9's error term (the three dummy columns, recomputed from Table 8 by `chufa anova std-runner/tests/fixtures/pb_table8.csv --response Y`) is {:.1} kPa², so a value of Table 8 or Table 10 (each a mean of three EDEM runs) has a standard deviation of about {sd:.1} kPa, {:.0} % of {} at μs {} and {:.0} % of {} at {} (an upper bound: interactions aliased onto the dummies count as error too). A band of ±15 % is finer than that at the low end of the path. Against it chufa's points lie {lo:+.2} to {hi:+.2} combined sd from EDEM's (z in the table). The rise with μs: chufa's strength rises {chufa_rise:+.1} ± {rise_se:.1} kPa from μs {} to {}, EDEM's path {edem_rise:+.1} ± {:.1} and EDEM's own screen (Table 8, the main effect of C, the six runs at the high μs against the six at the low) {effect:+.1} ± {effect_se:.1}: {:.2} and {:.2} combined sd apart.\n",
+        sd * sd,
+        100.0 * sd / TABLE10[0].1,
+        TABLE10[0].1,
+        TABLE10[0].0,
+        100.0 * sd / TABLE10[4].1,
+        TABLE10[4].1,
+        TABLE10[4].0,
+        TABLE10[0].0,
+        TABLE10[4].0,
+        2f64.sqrt() * sd,
+        (chufa_rise - edem_rise) / rise_se.hypot(2f64.sqrt() * sd),
+        (chufa_rise - effect) / rise_se.hypot(effect_se),
+    ))
+}
+
 /// Table 7's 0-level for the factors Table 10 holds fixed, as `--set` strings.
 const ZERO_LEVEL: [&str; 7] = [
     "seed_box.static_friction=0.4",
@@ -324,13 +361,9 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let (mut overlaps, mut heights, mut masses) = (Vec::new(), Vec::new(), Vec::new());
     // Rolling creep numbers of the shear (README, "Rolling creep"), per series.
     let mut creep: Vec<Vec<f64>> = Vec::new();
-    let scatter = edem_scatter();
-    let edem_sd = scatter.map_or(f64::NAN, |s| s.0);
-    // z of the main path's points against EDEM, and its rise from the first to the last μs with
-    // the standard error of that difference.
-    let mut zs: Vec<f64> = Vec::new();
-    let mut rise_se = f64::NAN;
-    let mut first_se = f64::NAN;
+    let edem_sd = edem_scatter().map_or(f64::NAN, |s| s.0);
+    // The main path's points as (mean, sd, runs), for EDEM's scatter.
+    let mut path_points: Vec<(f64, f64, usize)> = Vec::new();
     let clump_label = format!(
         "{}-sphere seeds, PMMA box, μ 0.4 (Table 7 0-level)",
         c.spheres
@@ -397,13 +430,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
             points.push((*mu, m, sd));
             let z = z_score(m, sd, peaks.len(), *edem, edem_sd);
             if curves.is_empty() {
-                zs.push(z);
-                let se = sd / (peaks.len() as f64).sqrt();
-                if k == 0 {
-                    first_se = se;
-                } else {
-                    rise_se = (first_se * first_se + se * se).sqrt();
-                }
+                path_points.push((m, sd, peaks.len()));
             }
             let _ = writeln!(
                 table,
@@ -497,22 +524,8 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         c.spheres,
         span(&creep[2]),
     );
-    if let Some((sd, effect, effect_se)) = scatter {
-        let edem_rise = TABLE10[4].1 - TABLE10[0].1;
-        let chufa_rise = last(0) - end(0, 0);
-        let _ = writeln!(
-            why,
-            "\n**How exact EDEM's numbers are.** The paper's ANOVA holds EDEM's own scatter: Table 9's error term (the three dummy columns, recomputed from Table 8 by `chufa anova std-runner/tests/fixtures/pb_table8.csv --response Y`) is {:.1} kPa², so a value of Table 8 or Table 10 (each a mean of three EDEM runs) has a standard deviation of about {sd:.1} kPa, {:.0} % of 50.73 at μs 0.15 and {:.0} % of 122.88 at 0.55 (an upper bound: interactions aliased onto the dummies count as error too). A band of ±15 % is finer than that at the low end of the path. Against it chufa's points lie {:+.2} to {:+.2} combined sd from EDEM's (z in the table). The rise with μs agrees better than the level: chufa's strength rises {chufa_rise:+.1} ± {:.1} kPa from μs 0.15 to 0.55, EDEM's path {edem_rise:+.1} ± {:.1} and EDEM's own screen (Table 8, the main effect of C, the six runs at 0.55 against the six at 0.15) {effect:+.1} ± {effect_se:.1}: {:.2} and {:.2} combined sd apart.\n",
-            sd * sd,
-            100.0 * sd / TABLE10[0].1,
-            100.0 * sd / TABLE10[4].1,
-            lo(&zs),
-            hi(&zs),
-            rise_se,
-            2f64.sqrt() * sd,
-            (chufa_rise - edem_rise) / (rise_se * rise_se + 2.0 * sd * sd).sqrt(),
-            (chufa_rise - effect) / (rise_se * rise_se + effect_se * effect_se).sqrt(),
-        );
+    if let Some(text) = scatter_paragraph(&path_points) {
+        why.push_str(&text);
     }
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
     let _ = writeln!(
@@ -898,6 +911,37 @@ mod tests {
         // 0.15, 118.2747 − 69.7941 kPa (rounding of the table's 4-6 digits: 1e-4).
         assert!((effect - 48.4807).abs() < 1e-3, "{effect}");
         assert!((se - 2.0 * (sd * sd / 12.0).sqrt()).abs() < 1e-12, "{se}");
+    }
+
+    #[test]
+    fn the_scatter_paragraph_reads_the_six_seed_path_as_worked_by_hand() {
+        // docs/validation.md, section 2, six seeds: means and standard errors (sd = se √6).
+        let six = 6f64.sqrt();
+        let path: Vec<(f64, f64, usize)> = [
+            (127.1, 5.3),
+            (141.0, 8.7),
+            (160.9, 11.5),
+            (172.8, 9.9),
+            (168.2, 9.3),
+        ]
+        .iter()
+        .map(|&(m, se)| (m, se * six, 6))
+        .collect();
+        let text = scatter_paragraph(&path).expect("a whole path");
+        // By hand with MS = 654.93: z = 76.4 / √(5.3² + 654.93) = 2.92 at 0.15, 45.3 /
+        // √(9.3² + 654.93) = 1.66 at 0.55; the rise 41.1 ± 10.7 against 72.15 ± 36.19 and
+        // 48.48 ± 14.78.
+        for part in [
+            "+1.66 to +2.92",
+            "+41.1 ± 10.7 kPa",
+            "+72.2 ± 36.2",
+            "+48.5 ± 14.8",
+            "-0.82 and -0.40 combined sd",
+            "25.6 kPa, 50 % of 50.73",
+        ] {
+            assert!(text.contains(part), "{part:?} not in {text}");
+        }
+        assert!(scatter_paragraph(&path[..4]).is_none());
     }
 
     #[test]
