@@ -865,6 +865,12 @@ const RIGS: &[(&str, &[&[Spec]], &str)] = &[
     ),
 ];
 
+/// The parameters `chufa run RIG` takes (`None` for an unknown rig), for the campaign store's
+/// canonical cases.
+pub(crate) fn rig_parameters(name: &str) -> Option<Vec<Spec>> {
+    rig_specs(name).ok()
+}
+
 fn rig_specs(name: &str) -> Result<Vec<Spec>, BadInput> {
     RIGS.iter()
         .find(|(n, _, _)| *n == name)

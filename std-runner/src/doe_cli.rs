@@ -1632,6 +1632,35 @@ struct Case {
 }
 
 impl Case {
+    /// The case of one run, its `set` as the run resolves it ([`crate::params::canonical_sets`]):
+    /// the same run spelled two ways (`0.50` or `0.5`, a default given or not) is one case.
+    fn new(
+        rig: &str,
+        variety: &str,
+        spheres: usize,
+        profile: &str,
+        seed: u64,
+        set: &[String],
+    ) -> Self {
+        let set = match crate::app::rig_parameters(rig) {
+            Some(specs) => crate::params::canonical_sets(&specs, set),
+            // An unknown rig: the run refuses it with its own message.
+            None => {
+                let mut v = set.to_vec();
+                v.sort();
+                v
+            }
+        };
+        Case {
+            rig: rig.to_string(),
+            variety: variety.to_string(),
+            spheres,
+            profile: profile.to_string(),
+            seed,
+            set,
+        }
+    }
+
     fn canonical(&self) -> String {
         serde_json::to_string(self).expect("a case serialises")
     }
@@ -2177,16 +2206,8 @@ fn run_campaign(design: &Design, c: &CampaignArgs) -> Result<ExitCode, String> {
         for (f, value) in design.factors.iter().zip(row) {
             set.push(format!("{}={value}", f.name));
         }
-        set.sort();
         for r in 0..c.replicates {
-            let case = Case {
-                rig: rig.to_string(),
-                variety: c.variety.clone(),
-                spheres,
-                profile: c.profile.clone(),
-                seed: (r + 1) as u64,
-                set: set.clone(),
-            };
+            let case = Case::new(rig, &c.variety, spheres, &c.profile, (r + 1) as u64, &set);
             let hash = case.hash();
             if seen.insert(hash.clone()) {
                 unique.push((hash.clone(), case));
@@ -2801,16 +2822,7 @@ pub fn run_cases(
     let mut hashes = Vec::with_capacity(specs.len());
     let mut labels: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
     for s in specs {
-        let mut set = s.set.clone();
-        set.sort();
-        let case = Case {
-            rig: s.rig.clone(),
-            variety: s.variety.clone(),
-            spheres: s.spheres,
-            profile: s.profile.clone(),
-            seed: s.seed,
-            set,
-        };
+        let case = Case::new(&s.rig, &s.variety, s.spheres, &s.profile, s.seed, &s.set);
         let hash = case.hash();
         let path = cases_dir.join(format!("{hash}.json"));
         if !path.exists() {

@@ -228,6 +228,44 @@ pub fn resolve(
     Ok(values)
 }
 
+/// `--set` strings as a run resolves them, so that one run spelled two ways is one case (a
+/// campaign store keys its results by a hash of them): numbers in their shortest round-trip
+/// text (`0.50` and `5e-1` read `0.5`), keys at their default left out, sorted. When any entry is
+/// one the run would refuse (no `=`, an unknown key, a bad value, a list, a key given twice), all
+/// are kept as written and only sorted, for the run to refuse with its own message.
+pub fn canonical_sets(specs: &[Spec], sets: &[String]) -> Vec<String> {
+    let mut kept: BTreeMap<&str, Option<String>> = BTreeMap::new();
+    for kv in sets {
+        let parsed = kv.split_once('=').and_then(|(k, v)| {
+            let spec = specs.iter().find(|s| s.key == k.trim())?;
+            let value = spec.parse(v.trim()).ok()?;
+            let default = if KEYWORDS.contains(&spec.default) {
+                Param::Default
+            } else {
+                spec.parse(spec.default).ok()?
+            };
+            let text = match value {
+                _ if value == default => None,
+                Param::Number(x) => Some(format!("{}={x}", spec.key)),
+                Param::Word(w) => Some(format!("{}={w}", spec.key)),
+                Param::Default => Some(format!("{}={}", spec.key, spec.default)),
+            };
+            Some((spec.key, text))
+        });
+        match parsed {
+            Some((key, text)) if !kept.contains_key(key) => {
+                kept.insert(key, text);
+            }
+            _ => {
+                let mut raw = sets.to_vec();
+                raw.sort();
+                return raw;
+            }
+        }
+    }
+    kept.into_values().flatten().collect()
+}
+
 /// Number of a resolved parameter (`None` for "measured").
 pub fn number(values: &BTreeMap<String, Param>, key: &str) -> Option<f64> {
     match values.get(key) {
@@ -291,6 +329,41 @@ mod tests {
             doc: "",
         },
     ];
+
+    #[test]
+    fn one_run_spelled_two_ways_has_one_canonical_set() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let a = canonical_sets(
+            SPECS,
+            &s(&[
+                "seed_plate.restitution=0.50",
+                "drop_height_mm=100",
+                "plate=steel",
+            ]),
+        );
+        let b = canonical_sets(SPECS, &s(&["seed_plate.restitution=5e-1"]));
+        assert_eq!(a, s(&["seed_plate.restitution=0.5"]));
+        assert_eq!(a, b);
+        // The keyword default given by name is the default too.
+        assert_eq!(
+            canonical_sets(
+                SPECS,
+                &s(&["seed_plate.restitution=measured", "plate=pmma"])
+            ),
+            s(&["plate=pmma"])
+        );
+        // What the run refuses is left as written (sorted), for the run's own message.
+        for bad in [
+            s(&["drop_height_mm=70", "drop_height_mm=80"]),
+            s(&["drop_height_mm=-1", "plate=steel"]),
+            s(&["plate=steel", "drop_hieght_mm=5"]),
+            s(&["plate=steel", "drop_height_mm=50,100"]),
+        ] {
+            let mut sorted = bad.clone();
+            sorted.sort();
+            assert_eq!(canonical_sets(SPECS, &bad), sorted, "{bad:?}");
+        }
+    }
 
     #[test]
     fn flags_override_the_config_and_errors_name_field_value_range() {
