@@ -81,6 +81,15 @@ impl Spec {
         }
     }
 
+    /// The value the key has when nothing sets it.
+    fn default_param(&self) -> Result<Param, String> {
+        if KEYWORDS.contains(&self.default) {
+            Ok(Param::Default)
+        } else {
+            self.parse(self.default)
+        }
+    }
+
     fn parse(&self, text: &str) -> Result<Param, String> {
         if text == self.default && KEYWORDS.contains(&text) {
             return Ok(Param::Default);
@@ -196,14 +205,7 @@ pub fn resolve(
 ) -> Result<BTreeMap<String, Param>, String> {
     let mut values: BTreeMap<String, Param> = BTreeMap::new();
     for s in specs {
-        values.insert(
-            s.key.to_string(),
-            if KEYWORDS.contains(&s.default) {
-                Param::Default
-            } else {
-                s.parse(s.default)?
-            },
-        );
+        values.insert(s.key.to_string(), s.default_param()?);
     }
     let mut given: Vec<(String, String)> = Vec::new();
     if let Some(text) = config {
@@ -239,16 +241,12 @@ pub fn canonical_sets(specs: &[Spec], sets: &[String]) -> Vec<String> {
         let parsed = kv.split_once('=').and_then(|(k, v)| {
             let spec = specs.iter().find(|s| s.key == k.trim())?;
             let value = spec.parse(v.trim()).ok()?;
-            let default = if KEYWORDS.contains(&spec.default) {
-                Param::Default
-            } else {
-                spec.parse(spec.default).ok()?
-            };
             let text = match value {
-                _ if value == default => None,
+                // A keyword reads as Default only when it is the key's default.
+                Param::Default => None,
+                _ if value == spec.default_param().ok()? => None,
                 Param::Number(x) => Some(format!("{}={x}", spec.key)),
                 Param::Word(w) => Some(format!("{}={w}", spec.key)),
-                Param::Default => Some(format!("{}={}", spec.key, spec.default)),
             };
             Some((spec.key, text))
         });

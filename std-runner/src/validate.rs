@@ -108,10 +108,10 @@ fn z_score(mean: f64, sd: f64, n: usize, reference: f64, reference_sd: f64) -> f
 }
 
 /// The paragraph that holds chufa's Table 10 path against EDEM's own scatter: `path` holds one
-/// (mean, sd, runs) per μs of [`TABLE10`], in its order. `None` when the scatter cannot be had
-/// or the path is not whole.
-fn scatter_paragraph(path: &[(f64, f64, usize)]) -> Option<String> {
-    let (sd, effect, effect_se) = edem_scatter()?;
+/// (mean, sd, runs) per μs of [`TABLE10`], in its order; `scatter` is [`edem_scatter`]'s.
+/// `None` when the path is not whole.
+fn scatter_paragraph(path: &[(f64, f64, usize)], scatter: (f64, f64, f64)) -> Option<String> {
+    let (sd, effect, effect_se) = scatter;
     if path.len() != TABLE10.len() || path.iter().any(|p| !p.0.is_finite() || p.2 == 0) {
         return None;
     }
@@ -361,7 +361,8 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
     let (mut overlaps, mut heights, mut masses) = (Vec::new(), Vec::new(), Vec::new());
     // Rolling creep numbers of the shear (README, "Rolling creep"), per series.
     let mut creep: Vec<Vec<f64>> = Vec::new();
-    let edem_sd = edem_scatter().map_or(f64::NAN, |s| s.0);
+    let scatter = edem_scatter();
+    let edem_sd = scatter.map_or(f64::NAN, |s| s.0);
     // The main path's points as (mean, sd, runs), for EDEM's scatter.
     let mut path_points: Vec<(f64, f64, usize)> = Vec::new();
     let clump_label = format!(
@@ -524,7 +525,7 @@ fn table10_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Str
         c.spheres,
         span(&creep[2]),
     );
-    if let Some(text) = scatter_paragraph(&path_points) {
+    if let Some(text) = scatter.and_then(|sc| scatter_paragraph(&path_points, sc)) {
         why.push_str(&text);
     }
     md.push_str("## 2. Against EDEM: the paper's steepest-ascent path (Table 10)\n\n");
@@ -927,7 +928,8 @@ mod tests {
         .iter()
         .map(|&(m, se)| (m, se * six, 6))
         .collect();
-        let text = scatter_paragraph(&path).expect("a whole path");
+        let scatter = edem_scatter().expect("Table 8 analyses");
+        let text = scatter_paragraph(&path, scatter).expect("a whole path");
         // By hand with MS = 654.93: z = 76.4 / √(5.3² + 654.93) = 2.92 at 0.15, 45.3 /
         // √(9.3² + 654.93) = 1.66 at 0.55; the rise 41.1 ± 10.7 against 72.15 ± 36.19 and
         // 48.48 ± 14.78.
@@ -941,7 +943,7 @@ mod tests {
         ] {
             assert!(text.contains(part), "{part:?} not in {text}");
         }
-        assert!(scatter_paragraph(&path[..4]).is_none());
+        assert!(scatter_paragraph(&path[..4], scatter).is_none());
     }
 
     #[test]
