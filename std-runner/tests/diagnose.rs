@@ -22,6 +22,15 @@ use std::sync::Mutex;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
+/// Line-search simulations after the first full step (`--refine`) for the heap diagnoses: one
+/// instead of the command's default three. A one-parameter fit ends at the minimum of a
+/// surrogate drawn through every simulated point and simulates that minimum, so the extra line
+/// points bought little here (measured, same data: hidden rolling resistance 0.0347 ± 0.0087
+/// against 0.0365 ± 0.012 with three, RMSE 5.64 -> 0.36 against -> 0.92, 308 s against 601 s;
+/// the re-tuning set 127 s against 246 s). The adhesion set keeps three: with one its RMSE
+/// fell only from 1.23 to 0.66 sd (a ratio of 0.53, above the half).
+const HEAP_REFINE: &str = "1";
+
 fn chufa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_chufa"))
 }
@@ -139,6 +148,8 @@ struct Hidden<'a> {
     effects: &'a str,
     /// Measured replicates per row (`synth --replicates`).
     data_replicates: &'a str,
+    /// `--refine`.
+    refine: &'a str,
     /// The effect hidden, its parameter and value.
     effect: &'a str,
     key: &'a str,
@@ -153,6 +164,7 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
         base,
         effects,
         data_replicates,
+        refine,
         effect,
         key,
         value,
@@ -170,6 +182,8 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
             "base.toml",
             "--effects",
             effects,
+            "--refine",
+            refine,
             "--json",
             "--apply",
             &new,
@@ -212,6 +226,7 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
             base: "spheres = 1\nreplicates = 4\n",
             effects: "adhesion,cohesion",
             data_replicates: "8",
+            refine: "3",
             effect: "adhesion",
             key: "seed_seed.adhesion_j_m2",
             value: 400.0,
@@ -242,6 +257,7 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             base: "spheres = 1\nreplicates = 3\n[parameters]\n\"seed_seed.rolling_friction\" = 0\n\"seed_box.rolling_friction\" = 0\n",
             effects: "rolling_resistance,adhesion",
             data_replicates: "4",
+            refine: HEAP_REFINE,
             effect: "rolling_resistance",
             key: "seed_seed.rolling_friction",
             value: 0.04,
@@ -257,6 +273,8 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             "base.toml",
             "--effects",
             "rolling_resistance,adhesion",
+            "--refine",
+            HEAP_REFINE,
             "--out",
             "improve",
             "--apply",
@@ -313,6 +331,8 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
             "calibrated.toml",
             "--effects",
             "adhesion",
+            "--refine",
+            HEAP_REFINE,
             "--json",
             "--apply",
             "retuned.toml",
