@@ -1728,33 +1728,84 @@ fn bulk_materials(
     p: &std::collections::BTreeMap<String, params::Param>,
 ) -> Result<(chufa_core::MaterialTable, u8), BadInput> {
     use chufa_core::{Interaction, Material};
-    let n = |k: &str| params::number(p, k);
     let bad = |e: chufa_core::Error| BadInput(e.to_string());
-    let mut t =
-        chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).map_err(bad)?;
+    let cal = chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).map_err(bad)?;
     let box_mat = plate_from(params::word(p, "box").unwrap_or("pmma"))?.material();
-    let cal = v.calibrated();
+    // A key left at its default takes exactly the value `keyword_default` reports for it.
+    let n = |k: &str| {
+        params::number(p, k)
+            .or_else(|| calibrated_value(v, &cal, box_mat, k))
+            .ok_or_else(|| BadInput(format!("{k}: no calibrated value in the table")))
+    };
+    let mut t = cal.clone();
     let seed = Material::from_shear_modulus(
-        n("seed.shear_modulus_pa").unwrap_or(cal.shear_modulus_pa),
-        n("seed.poisson_ratio").unwrap_or(cal.poisson_ratio),
+        n("seed.shear_modulus_pa")?,
+        n("seed.poisson_ratio")?,
         v.density_kg_m3(),
     )
     .map_err(|e| BadInput(format!("seed material: {e}")))?;
     t.set_material(materials::SEED, seed).map_err(bad)?;
     for (prefix, other) in [("seed_seed", materials::SEED), ("seed_box", box_mat)] {
-        let old = t
-            .interaction(materials::SEED, other)
-            .ok_or_else(|| BadInput(format!("{prefix}: no interaction in the table")))?;
         let k = |f: &str| n(&format!("{prefix}.{f}"));
         let new = Interaction::new(
-            k("restitution").unwrap_or(old.restitution),
-            k("static_friction").unwrap_or(old.static_friction),
-            k("rolling_friction").unwrap_or(old.rolling_friction),
+            k("restitution")?,
+            k("static_friction")?,
+            k("rolling_friction")?,
         )
         .map_err(|e| BadInput(format!("{prefix}: {e}")))?;
         t.set_pair(materials::SEED, other, new).map_err(bad)?;
     }
     Ok((t, box_mat))
+}
+
+/// The number a bulk rig uses for material `key` left at its default `calibrated`: Table 11's
+/// value for the variety, the seed–box pairs against `box_mat` (`None` for other keys).
+fn calibrated_value(
+    v: &dyn Variety,
+    cal: &chufa_core::MaterialTable,
+    box_mat: u8,
+    key: &str,
+) -> Option<f64> {
+    let c = v.calibrated();
+    let (prefix, field) = key.split_once('.')?;
+    let other = match prefix {
+        "seed" => {
+            return match field {
+                "shear_modulus_pa" => Some(c.shear_modulus_pa),
+                "poisson_ratio" => Some(c.poisson_ratio),
+                _ => None,
+            };
+        }
+        "seed_seed" => materials::SEED,
+        "seed_box" => box_mat,
+        _ => return None,
+    };
+    let pair = cal.interaction(materials::SEED, other)?;
+    match field {
+        "restitution" => Some(pair.restitution),
+        "static_friction" => Some(pair.static_friction),
+        "rolling_friction" => Some(pair.rolling_friction),
+        _ => None,
+    }
+}
+
+/// The number that `rig`'s keyword default for `key` resolves to for `variety` under the other
+/// `sets` (the box material among them): a `--set KEY=NUMBER` of exactly this value runs the
+/// same simulation as leaving the key out, so a campaign store keys both as one case. `None`
+/// where the keyword is resolved otherwise (speeds and steps set by the profile, the
+/// single-seed rigs' measured pairs) or the names are not valid.
+pub(crate) fn keyword_default(rig: &str, variety: &str, sets: &[String], key: &str) -> Option<f64> {
+    if !matches!(rig, "direct-shear" | "pile" | "bulk-density") {
+        return None;
+    }
+    let v = VarietyArg::from_str(variety, true).ok()?.variety();
+    let specs = rig_specs(rig).ok()?;
+    let p = params::resolve(&specs, rig, None, sets).ok()?;
+    let cal = chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).ok()?;
+    let box_mat = plate_from(params::word(&p, "box").unwrap_or("pmma"))
+        .ok()?
+        .material();
+    calibrated_value(v, &cal, box_mat, key)
 }
 
 /// Parameters that act only after a rig's pour: runs that differ in these alone pour the same
@@ -2389,4 +2440,54 @@ fn population_cmd(a: PopulationArgs) -> Result<ExitCode, BadInput> {
         seeds_cli::print_population(v, &j);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every calibrated material key given as the number `keyword_default` reports builds the
+    /// very table the default does (so the store may key both as one case), for each variety,
+    /// bulk rig and box; one ulp more builds another.
+    #[test]
+    fn a_calibrated_value_given_as_its_number_builds_the_default_table() {
+        for rig in ["direct-shear", "pile", "bulk-density"] {
+            let specs = rig_specs(rig).unwrap_or_else(|_| panic!("{rig}"));
+            for variety in ["jinong1", "jinong2", "jinong3"] {
+                let v = VarietyArg::from_str(variety, true).unwrap().variety();
+                for box_sets in [vec![], vec!["box=steel".to_string()]] {
+                    if !box_sets.is_empty() && !specs.iter().any(|s| s.key == "box") {
+                        continue;
+                    }
+                    let table = |sets: &[String]| {
+                        let p = params::resolve(&specs, rig, None, sets).unwrap();
+                        bulk_materials(v, &p).ok().unwrap()
+                    };
+                    let base = table(&box_sets);
+                    let mut keys = 0;
+                    for s in specs.iter().filter(|s| s.default == "calibrated") {
+                        let x = keyword_default(rig, variety, &box_sets, s.key)
+                            .unwrap_or_else(|| panic!("{rig} {variety}: {}", s.key));
+                        let with = |x: f64| {
+                            let mut sets = box_sets.clone();
+                            sets.push(format!("{}={x}", s.key));
+                            table(&sets)
+                        };
+                        assert_eq!(with(x), base, "{rig} {variety} {box_sets:?}: {}", s.key);
+                        assert_ne!(with(f64::from_bits(x.to_bits() + 1)), base, "{}", s.key);
+                        keys += 1;
+                    }
+                    assert_eq!(keys, 8, "{rig}: the eight Table 7 material factors");
+                }
+            }
+        }
+        assert_eq!(
+            keyword_default("free-fall", "jinong1", &[], "seed_plate.restitution"),
+            None
+        );
+        assert_eq!(
+            keyword_default("pile", "nonesuch", &[], "seed.poisson_ratio"),
+            None
+        );
+    }
 }

@@ -1633,7 +1633,8 @@ struct Case {
 
 impl Case {
     /// The case of one run, its `set` as the run resolves it ([`crate::params::canonical_sets`]):
-    /// the same run spelled two ways (`0.50` or `0.5`, a default given or not) is one case.
+    /// the same run spelled two ways (`0.50` or `0.5`, a default given or not, the calibrated
+    /// value given as its number) is one case.
     fn new(
         rig: &str,
         variety: &str,
@@ -1643,7 +1644,9 @@ impl Case {
         set: &[String],
     ) -> Self {
         let set = match crate::app::rig_parameters(rig) {
-            Some(specs) => crate::params::canonical_sets(&specs, set),
+            Some(specs) => crate::params::canonical_sets(&specs, set, &|key| {
+                crate::app::keyword_default(rig, variety, set, key)
+            }),
             // An unknown rig: the run refuses it with its own message.
             None => {
                 let mut v = set.to_vec();

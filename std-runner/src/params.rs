@@ -232,10 +232,16 @@ pub fn resolve(
 
 /// `--set` strings as a run resolves them, so that one run spelled two ways is one case (a
 /// campaign store keys its results by a hash of them): numbers in their shortest round-trip
-/// text (`0.50` and `5e-1` read `0.5`), keys at their default left out, sorted. When any entry is
-/// one the run would refuse (no `=`, an unknown key, a bad value, a list, a key given twice), all
-/// are kept as written and only sorted, for the run to refuse with its own message.
-pub fn canonical_sets(specs: &[Spec], sets: &[String]) -> Vec<String> {
+/// text (`0.50` and `5e-1` read `0.5`), keys at their default left out, sorted. A number is at
+/// a keyword default (`calibrated`) when it has the very bits `keyword(KEY)` says the keyword
+/// resolves to for this run. When any entry is one the run would refuse (no `=`, an unknown
+/// key, a bad value, a list, a key given twice), all are kept as written and only sorted, for
+/// the run to refuse with its own message.
+pub fn canonical_sets(
+    specs: &[Spec],
+    sets: &[String],
+    keyword: &dyn Fn(&str) -> Option<f64>,
+) -> Vec<String> {
     let mut kept: BTreeMap<&str, Option<String>> = BTreeMap::new();
     for kv in sets {
         let parsed = kv.split_once('=').and_then(|(k, v)| {
@@ -245,6 +251,12 @@ pub fn canonical_sets(specs: &[Spec], sets: &[String]) -> Vec<String> {
                 // A keyword reads as Default only when it is the key's default.
                 Param::Default => None,
                 _ if value == spec.default_param().ok()? => None,
+                Param::Number(x)
+                    if KEYWORDS.contains(&spec.default)
+                        && keyword(spec.key).is_some_and(|d| d.to_bits() == x.to_bits()) =>
+                {
+                    None
+                }
                 Param::Number(x) => Some(format!("{}={x}", spec.key)),
                 Param::Word(w) => Some(format!("{}={w}", spec.key)),
             };
@@ -331,6 +343,7 @@ mod tests {
     #[test]
     fn one_run_spelled_two_ways_has_one_canonical_set() {
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let none = |_: &str| None;
         let a = canonical_sets(
             SPECS,
             &s(&[
@@ -338,18 +351,31 @@ mod tests {
                 "drop_height_mm=100",
                 "plate=steel",
             ]),
+            &none,
         );
-        let b = canonical_sets(SPECS, &s(&["seed_plate.restitution=5e-1"]));
+        let b = canonical_sets(SPECS, &s(&["seed_plate.restitution=5e-1"]), &none);
         assert_eq!(a, s(&["seed_plate.restitution=0.5"]));
         assert_eq!(a, b);
         // The keyword default given by name is the default too.
         assert_eq!(
             canonical_sets(
                 SPECS,
-                &s(&["seed_plate.restitution=measured", "plate=pmma"])
+                &s(&["seed_plate.restitution=measured", "plate=pmma"]),
+                &none
             ),
             s(&["plate=pmma"])
         );
+        // The keyword's value given as a number is the default too, to the bit; a number
+        // one ulp away, or a keyword the rig cannot tell, is not.
+        let measured = |k: &str| (k == "seed_plate.restitution").then_some(0.45);
+        let given = |x: f64| s(&["plate=pmma", &format!("seed_plate.restitution={x}")]);
+        assert_eq!(
+            canonical_sets(SPECS, &given(0.45), &measured),
+            s(&["plate=pmma"])
+        );
+        let next = f64::from_bits(0.45f64.to_bits() + 1);
+        assert_eq!(canonical_sets(SPECS, &given(next), &measured), given(next));
+        assert_eq!(canonical_sets(SPECS, &given(0.45), &none), given(0.45));
         // What the run refuses is left as written (sorted), for the run's own message.
         for bad in [
             s(&["drop_height_mm=70", "drop_height_mm=80"]),
@@ -359,7 +385,7 @@ mod tests {
         ] {
             let mut sorted = bad.clone();
             sorted.sort();
-            assert_eq!(canonical_sets(SPECS, &bad), sorted, "{bad:?}");
+            assert_eq!(canonical_sets(SPECS, &bad, &none), sorted, "{bad:?}");
         }
     }
 
