@@ -23,12 +23,13 @@ use std::sync::Mutex;
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Line-search simulations after the first full step (`--refine`) for the heap diagnoses: one
-/// instead of the command's default three. A one-parameter fit ends at the minimum of a
-/// surrogate drawn through every simulated point and simulates that minimum, so the extra line
-/// points bought little here (measured, same data: hidden rolling resistance 0.0347 ± 0.0087
-/// against 0.0365 ± 0.012 with three, RMSE 5.64 -> 0.36 against -> 0.92, 308 s against 601 s;
-/// the re-tuning set 127 s against 246 s). The adhesion set keeps three: with one its RMSE
-/// fell only from 1.23 to 0.66 sd (a ratio of 0.53, above the half).
+/// instead of the command's default three. A one-parameter fit (the hidden rolling resistance)
+/// ends at the minimum of a surrogate drawn through every simulated point and simulates that
+/// minimum, so the extra line points bought little (measured, same data: 0.0347 ± 0.0087
+/// against 0.0365 ± 0.012 with three, RMSE 5.64 -> 0.36 against -> 0.92, 308 s against 601 s);
+/// the two-parameter re-tuning set still recovers μr within its interval (0.031 ± 0.028 for
+/// 0.02, RMSE 3.45 -> 0.92; 127 s against 246 s). The adhesion set keeps three: with one its
+/// RMSE fell only from 1.23 to 0.66 sd (a ratio of 0.53, above the half).
 const HEAP_REFINE: &str = "1";
 
 fn chufa() -> Command {
