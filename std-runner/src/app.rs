@@ -1729,8 +1729,7 @@ fn bulk_materials(
 ) -> Result<(chufa_core::MaterialTable, u8), BadInput> {
     use chufa_core::{Interaction, Material};
     let bad = |e: chufa_core::Error| BadInput(e.to_string());
-    let cal = chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).map_err(bad)?;
-    let box_mat = plate_from(params::word(p, "box").unwrap_or("pmma"))?.material();
+    let (cal, box_mat) = calibrated_defaults(v, p)?;
     // A key left at its default takes exactly the value `keyword_default` reports for it.
     let n = |k: &str| {
         params::number(p, k)
@@ -1756,6 +1755,18 @@ fn bulk_materials(
         t.set_pair(materials::SEED, other, new).map_err(bad)?;
     }
     Ok((t, box_mat))
+}
+
+/// The variety's calibrated material table (Table 11) before any override, and the index of the
+/// box material `p` names (PMMA by default).
+fn calibrated_defaults(
+    v: &dyn Variety,
+    p: &std::collections::BTreeMap<String, params::Param>,
+) -> Result<(chufa_core::MaterialTable, u8), BadInput> {
+    let cal = chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated)
+        .map_err(|e| BadInput(e.to_string()))?;
+    let box_mat = plate_from(params::word(p, "box").unwrap_or("pmma"))?.material();
+    Ok((cal, box_mat))
 }
 
 /// The number a bulk rig uses for material `key` left at its default `calibrated`: Table 11's
@@ -1789,23 +1800,25 @@ fn calibrated_value(
     }
 }
 
-/// The number that `rig`'s keyword default for `key` resolves to for `variety` under the other
-/// `sets` (the box material among them): a `--set KEY=NUMBER` of exactly this value runs the
-/// same simulation as leaving the key out, so a campaign store keys both as one case. `None`
-/// where the keyword is resolved otherwise (speeds and steps set by the profile, the
-/// single-seed rigs' measured pairs) or the names are not valid.
-pub(crate) fn keyword_default(rig: &str, variety: &str, sets: &[String], key: &str) -> Option<f64> {
+/// What `rig`'s keyword defaults resolve to for `variety` under `sets` (the box material among
+/// them): a function of the key giving the number a `--set KEY=NUMBER` must have, to the bit, to
+/// run the same simulation as leaving the key out, so that a campaign store keys both as one
+/// case. `None` for rigs whose keywords are resolved otherwise (speeds and steps set by the
+/// profile, the single-seed rigs' measured pairs) or names that are not valid; the function
+/// gives `None` for keys other than the calibrated materials.
+pub(crate) fn keyword_default(
+    rig: &str,
+    variety: &str,
+    sets: &[String],
+) -> Option<impl Fn(&str) -> Option<f64>> {
     if !matches!(rig, "direct-shear" | "pile" | "bulk-density") {
         return None;
     }
     let v = VarietyArg::from_str(variety, true).ok()?.variety();
     let specs = rig_specs(rig).ok()?;
     let p = params::resolve(&specs, rig, None, sets).ok()?;
-    let cal = chufa_seeds::material_table(v, chufa_seeds::ParameterSet::Calibrated).ok()?;
-    let box_mat = plate_from(params::word(&p, "box").unwrap_or("pmma"))
-        .ok()?
-        .material();
-    calibrated_value(v, &cal, box_mat, key)
+    let (cal, box_mat) = calibrated_defaults(v, &p).ok()?;
+    Some(move |key: &str| calibrated_value(v, &cal, box_mat, key))
 }
 
 /// Parameters that act only after a rig's pour: runs that differ in these alone pour the same
@@ -2466,7 +2479,8 @@ mod tests {
                     let base = table(&box_sets);
                     let mut keys = 0;
                     for s in specs.iter().filter(|s| s.default == "calibrated") {
-                        let x = keyword_default(rig, variety, &box_sets, s.key)
+                        let x = keyword_default(rig, variety, &box_sets)
+                            .and_then(|f| f(s.key))
                             .unwrap_or_else(|| panic!("{rig} {variety}: {}", s.key));
                         let with = |x: f64| {
                             let mut sets = box_sets.clone();
@@ -2481,13 +2495,9 @@ mod tests {
                 }
             }
         }
-        assert_eq!(
-            keyword_default("free-fall", "jinong1", &[], "seed_plate.restitution"),
-            None
-        );
-        assert_eq!(
-            keyword_default("pile", "nonesuch", &[], "seed.poisson_ratio"),
-            None
-        );
+        assert!(keyword_default("free-fall", "jinong1", &[]).is_none());
+        assert!(keyword_default("pile", "nonesuch", &[]).is_none());
+        let pile = keyword_default("pile", "jinong1", &[]).expect("pile resolves");
+        assert_eq!(pile("box_mm"), None, "not a calibrated material");
     }
 }

@@ -1644,9 +1644,10 @@ impl Case {
         set: &[String],
     ) -> Self {
         let set = match crate::app::rig_parameters(rig) {
-            Some(specs) => crate::params::canonical_sets(&specs, set, &|key| {
-                crate::app::keyword_default(rig, variety, set, key)
-            }),
+            Some(specs) => match crate::app::keyword_default(rig, variety, set) {
+                Some(keyword) => crate::params::canonical_sets(&specs, set, &keyword),
+                None => crate::params::canonical_sets(&specs, set, &|_| None),
+            },
             // An unknown rig: the run refuses it with its own message.
             None => {
                 let mut v = set.to_vec();
