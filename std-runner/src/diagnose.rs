@@ -11,7 +11,8 @@
 //! 3. a line search along the step, by simulation: the first point at the full step, then up
 //!    to `refine` points where the piecewise-linear interpolation of the simulated rows puts the
 //!    χ² minimum (responses that saturate, such as a pile's angle against rolling friction, are
-//!    far from linear);
+//!    far from linear); a first point worse than the base is followed back towards the base
+//!    only while the linearised gain exceeds the noise of a χ² difference (`Ctx::chi2_var`);
 //! 4. the best simulated point is the fit: its χ² is a simulated one, never an extrapolation,
 //!    and `--apply` writes exactly that point, so `chufa compare` of the new model reruns nothing.
 //!
@@ -364,6 +365,23 @@ impl Ctx<'_> {
             .sum()
     }
 
+    /// Variance of a point's χ² from its predictions' own noise (the replicates' standard
+    /// errors), to first and second order: each row's z moves by a normal error of variance
+    /// f = (sd²/k)/(sd²/k + s²/n), so z² has variance 4 z² f + 2 f².
+    fn chi2_var(&self, p: &[Prediction]) -> f64 {
+        self.meas
+            .iter()
+            .zip(p)
+            .map(|(m, p)| {
+                let own = p.sd * p.sd / p.k.max(1) as f64;
+                let s = m.sd * m.sd / m.n + own;
+                let f = own / s;
+                let z = compare::z_score(m, p);
+                4.0 * z * z * f + 2.0 * f * f
+            })
+            .sum()
+    }
+
     /// χ² at `t` of the rows interpolated between simulated points `line` (t, index in
     /// `sims`): means and predicted variances piecewise linear in t.
     fn chi2_interp(&self, sims: &[Sim], line: &[(f64, usize)], t: f64) -> f64 {
@@ -562,7 +580,21 @@ fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -
 /// linear step undershoots a response that flattens), one at the start halves the first
 /// step; a bracketed one takes the minimum of the interpolated χ² between its neighbours, or
 /// the middle of the wider neighbouring gap when that minimum is a point already simulated.
-fn next_t(sims: &[Sim], line: &[(f64, usize)], ctx: &Ctx<'_>, t_max: f64) -> Option<f64> {
+///
+/// Halving is given up when the whole line promises no gain the simulations could resolve:
+/// the probes' linearisation puts the line's best at `lin_gain` below the base's χ², and when
+/// that is no more than the standard deviation of the difference between the base's χ² and the
+/// first point's (their replicates' noise, [`Ctx::chi2_var`]), a point nearer the base, whose
+/// packings diverge from the base's as much as the first point's did, cannot show a gain
+/// either (measured on the adhesion set: re-tuning's three halvings all came out worse than the
+/// base, 76.6 to 114.2 against 71.3, while its linear gain was within the noise).
+fn next_t(
+    sims: &[Sim],
+    line: &[(f64, usize)],
+    ctx: &Ctx<'_>,
+    t_max: f64,
+    lin_gain: f64,
+) -> Option<f64> {
     let usable: Vec<(f64, usize)> = line
         .iter()
         .copied()
@@ -583,6 +615,11 @@ fn next_t(sims: &[Sim], line: &[(f64, usize)], ctx: &Ctx<'_>, t_max: f64) -> Opt
         };
     }
     if k == 0 {
+        let (b, first) = (&sims[usable[0].1].1, &sims[usable[1].1].1);
+        let noise = (ctx.chi2_var(b) + ctx.chi2_var(first)).sqrt();
+        if lin_gain <= noise {
+            return None;
+        }
         return fresh(0.5 * usable[1].0);
     }
     let (l, r) = (usable[k - 1].0, usable[k + 1].0);
@@ -677,6 +714,21 @@ fn fit(
         if params.len() == 1 {
             line.push(((sims[1].0[0] - b[0]) / d[0], 1));
         }
+        // The linearised χ² along the line, Σ w (r − t J d)², at its best t in [0, t_max].
+        let jd: Vec<f64> = jac
+            .iter()
+            .map(|row| row.iter().zip(&d).map(|(j, x)| j * x).sum())
+            .collect();
+        let lin = |t: f64| -> f64 {
+            (0..n)
+                .map(|i| ctx.w[i] * (r[i] - t * jd[i]).powi(2))
+                .sum()
+        };
+        let (num, den) = (0..n).fold((0.0, 0.0), |(a, b), i| {
+            (a + ctx.w[i] * r[i] * jd[i], b + ctx.w[i] * jd[i] * jd[i])
+        });
+        let t_lin = if den > 0.0 { (num / den).clamp(0.0, t_max) } else { 0.0 };
+        let lin_gain = lin(0.0) - lin(t_lin);
         let mut next = Some(1.0f64.min(t_max));
         for _ in 0..=refine {
             let Some(t) = next else { break };
@@ -688,7 +740,7 @@ fn fit(
             sims.push((x, pr, c));
             line.push((t, sims.len() - 1));
             line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            next = next_t(&sims, &line, ctx, t_max);
+            next = next_t(&sims, &line, ctx, t_max, lin_gain);
         }
     }
     let mut bi = (0..sims.len())
@@ -1532,6 +1584,53 @@ fn with_instrument_noise(mean: f64, sd: f64, k: usize, pct: f64, z: f64) -> (f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The χ² variance a point's own noise gives, against sampling: predictions drawn around
+    /// a true mean with the point's standard error. Two rows: z₀ = 1.41 with f = 1/2 (the
+    /// noncentral case, 4 z² f + 2 f² = 4.5) and z₀ = 0 with f = 4/5 (2 f² = 1.28); 200,000
+    /// draws give the variance within 1 % (its own sampling error is about 0.5 %).
+    #[test]
+    fn a_points_chi2_variance_is_its_predictions_noise_propagated() {
+        let row = |mean: f64, sd: f64, n: f64| Measurement {
+            line: 2,
+            rig: "pile".into(),
+            variety: "jinong1".into(),
+            spheres: None,
+            conditions: BTreeMap::new(),
+            quantity: "angle_of_repose_deg".into(),
+            mean,
+            sd,
+            n,
+        };
+        let meas = [row(0.0, 1.0, 1.0), row(5.0, 1.0, 4.0)];
+        let ctx = Ctx {
+            meas: &meas,
+            store: Path::new("unused"),
+            jobs: 1,
+            w: Vec::new(),
+            points: 0,
+        };
+        // Row 1: predicted sd 2 over k = 4 (own variance 1, f = 1/2); row 2: sd 2 over k = 4
+        // against a measured standard error of 1/2 (f = 4/5).
+        let truth = [(2.0, 2.0, 4), (5.0, 2.0, 4)];
+        let at = |means: [f64; 2]| -> Vec<Prediction> {
+            truth
+                .iter()
+                .zip(means)
+                .map(|(&(_, sd, k), mean)| Prediction { mean, sd, k })
+                .collect()
+        };
+        let formula = ctx.chi2_var(&at([truth[0].0, truth[1].0]));
+        assert!((formula - (4.5 + 1.28)).abs() < 1e-12, "{formula}");
+        let z = normals(7, 400_000);
+        let draws: Vec<f64> = z
+            .chunks(2)
+            .map(|e| ctx.chi2(&at([truth[0].0 + e[0], truth[1].0 + e[1]])))
+            .collect();
+        let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+        let var = draws.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / (draws.len() - 1) as f64;
+        assert!((var / formula - 1.0).abs() < 0.01, "sampled {var}, formula {formula}");
+    }
 
     #[test]
     fn instrument_noise_moves_the_mean_by_its_standard_error() {
