@@ -1840,6 +1840,22 @@ fn pour_key(req: &RunRequest) -> Option<String> {
     let after = after_pour_keys(&req.rig)?;
     let mut params = req.params.clone();
     params.retain(|k, _| !after.contains(&k.as_str()));
+    // A calibrated material given as its very number pours the sample the default does (the
+    // same table to the bit), so it keys as the default, as the campaign store keys it.
+    if let (Ok(v), Ok(specs)) = (
+        VarietyArg::from_str(&req.variety, true).map(|a| a.variety()),
+        rig_specs(&req.rig),
+    ) && let Ok((cal, box_mat)) = calibrated_defaults(v, &req.params)
+    {
+        for s in specs.iter().filter(|s| s.default == "calibrated") {
+            if let Some(params::Param::Number(x)) = params.get(s.key)
+                && calibrated_value(v, &cal, box_mat, s.key)
+                    .is_some_and(|d| d.to_bits() == x.to_bits())
+            {
+                params.insert(s.key.to_string(), params::Param::Default);
+            }
+        }
+    }
     let key = json!({
         "build": crate::doe_cli::build_id().ok()?,
         "rig": req.rig,
@@ -2499,5 +2515,41 @@ mod tests {
         assert!(keyword_default("pile", "nonesuch", &[]).is_none());
         let pile = keyword_default("pile", "jinong1", &[]).expect("pile resolves");
         assert_eq!(pile("box_mm"), None, "not a calibrated material");
+    }
+
+    /// A direct shear given a calibrated material as its number shares the default's pour (the
+    /// pour key is the default's), as does another normal stress (it acts after the pour); one
+    /// ulp off, or a sample mass (it acts in the pour), does not.
+    #[test]
+    fn a_calibrated_value_given_as_its_number_shares_the_default_pour() {
+        let specs = rig_specs("direct-shear").unwrap_or_else(|_| panic!("direct-shear"));
+        let key = |sets: &[String]| {
+            pour_key(&RunRequest {
+                rig: "direct-shear".into(),
+                variety: "jinong2".into(),
+                spheres: 9,
+                profile: ProfileArg::Fast,
+                seed: 3,
+                params: params::resolve(&specs, "direct-shear", None, sets).unwrap(),
+                vtk: Every::Steps(0),
+                series: Every::Steps(1),
+                checkpoint_every: 0,
+                out: None,
+            })
+            .expect("direct shear shares its pour")
+        };
+        let base = key(&[]);
+        let mu = keyword_default("direct-shear", "jinong2", &[])
+            .and_then(|f| f("seed_seed.static_friction"))
+            .unwrap();
+        assert_eq!(key(&[format!("seed_seed.static_friction={mu}")]), base);
+        assert_eq!(
+            key(&["normal_stress_kpa=50".into()]),
+            base,
+            "acts after the pour"
+        );
+        let ulp = f64::from_bits(mu.to_bits() + 1);
+        assert_ne!(key(&[format!("seed_seed.static_friction={ulp}")]), base);
+        assert_ne!(key(&["sample_mass_g=40".into()]), base);
     }
 }

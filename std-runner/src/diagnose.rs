@@ -719,15 +719,15 @@ fn fit(
             .iter()
             .map(|row| row.iter().zip(&d).map(|(j, x)| j * x).sum())
             .collect();
-        let lin = |t: f64| -> f64 {
-            (0..n)
-                .map(|i| ctx.w[i] * (r[i] - t * jd[i]).powi(2))
-                .sum()
-        };
+        let lin = |t: f64| -> f64 { (0..n).map(|i| ctx.w[i] * (r[i] - t * jd[i]).powi(2)).sum() };
         let (num, den) = (0..n).fold((0.0, 0.0), |(a, b), i| {
             (a + ctx.w[i] * r[i] * jd[i], b + ctx.w[i] * jd[i] * jd[i])
         });
-        let t_lin = if den > 0.0 { (num / den).clamp(0.0, t_max) } else { 0.0 };
+        let t_lin = if den > 0.0 {
+            (num / den).clamp(0.0, t_max)
+        } else {
+            0.0
+        };
         let lin_gain = lin(0.0) - lin(t_lin);
         let mut next = Some(1.0f64.min(t_max));
         for _ in 0..=refine {
@@ -1629,7 +1629,10 @@ mod tests {
             .collect();
         let mean = draws.iter().sum::<f64>() / draws.len() as f64;
         let var = draws.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / (draws.len() - 1) as f64;
-        assert!((var / formula - 1.0).abs() < 0.01, "sampled {var}, formula {formula}");
+        assert!(
+            (var / formula - 1.0).abs() < 0.01,
+            "sampled {var}, formula {formula}"
+        );
     }
 
     #[test]

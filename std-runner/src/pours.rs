@@ -3,7 +3,8 @@
 //! stresses of one seed in a Mohr–Coulomb sweep or a diagnosis — pour the same sample to the
 //! bit. They pour it once: the first run saves its world and rig state the step its rig leaves
 //! the pour phase (a [`checkpoint`](crate::checkpoint) without files), keyed by everything the
-//! run was asked except the parameters that act only later; a later run that finds its key
+//! run was asked except the parameters that act only later (a calibrated material given as its
+//! very number counts as the default, which builds the same table to the bit); a later run that finds its key
 //! continues from there, exactly as `chufa resume` does, so its outputs are bit-identical to
 //! pouring afresh (tested in `std-runner/tests/cli.rs`).
 //!
