@@ -2552,4 +2552,26 @@ mod tests {
         assert_ne!(key(&[format!("seed_seed.static_friction={ulp}")]), base);
         assert_ne!(key(&["sample_mass_g=40".into()]), base);
     }
+
+    /// Every typed effect field names a parameter the direct shear takes (a misspelt key would
+    /// be refused by every run, so the section could never be used).
+    #[test]
+    fn every_effect_section_sets_a_rig_parameter() {
+        use crate::compare;
+        let all = compare::Effects {
+            cohesion: Some(compare::Cohesion::default()),
+            adhesion: Some(compare::Adhesion::default()),
+            jkr: Some(compare::Jkr::default()),
+            epsd_rolling: Some(compare::EpsdRolling::default()),
+            liquid_bridge: Some(compare::LiquidBridge::default()),
+            moisture_bridges: Some(compare::MoistureBridges::default()),
+        };
+        let specs = rig_specs("direct-shear").unwrap_or_else(|_| panic!("direct-shear"));
+        let keys: Vec<&str> = specs.iter().map(|s| s.key).collect();
+        let pairs = all.pairs();
+        assert_eq!(pairs.len(), 11);
+        for (name, k, _) in pairs {
+            assert!(keys.contains(&k), "[effects.{name}]: {k}");
+        }
+    }
 }

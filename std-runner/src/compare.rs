@@ -51,7 +51,13 @@ pub struct CompareArgs {
 /// [effects.cohesion]   # effects the paper's model lacks, with their parameters
 /// seed_seed_j_m3 = 2e6
 /// seed_box_j_m3 = 0
+/// [effects.adhesion]   # also: jkr, epsd_rolling, liquid_bridge, moisture_bridges
+/// seed_seed_j_m2 = 400
 /// ```
+/// Each `[effects.NAME]` field is a rig parameter ([`Effects::pairs`]); a field left out is 0
+/// (the effect off for that pair). A plugin's effect is set through its `[parameters]` key.
+/// Setting one key both in an effect and in `[parameters]` is refused ([`Model::check`]);
+/// a `VARIETY/KEY` parameter still overrides the effect for that variety.
 #[derive(Clone, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Model {
@@ -79,14 +85,182 @@ pub struct Model {
 #[serde(deny_unknown_fields)]
 pub struct Effects {
     /// Linear cohesion (EDEM style), energy densities in J/m³.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub cohesion: Option<Cohesion>,
+    /// Constant pull-off adhesion (3/2 π Γ R* while in contact), surface energies in J/m².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adhesion: Option<Adhesion>,
+    /// JKR adhesion (EDEM's Hertz–Mindlin with JKR), surface energies γ in J/m².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jkr: Option<Jkr>,
+    /// Elastic-plastic spring-dashpot rolling resistance (Ai et al. 2011, type C) beside the
+    /// constant torque: its rolling friction coefficients.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub epsd_rolling: Option<EpsdRolling>,
+    /// Liquid bridges of one volume at every contact (Willett et al. 2000), nL.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_bridge: Option<LiquidBridge>,
+    /// Liquid bridges from the seeds' moisture.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub moisture_bridges: Option<MoistureBridges>,
 }
 
 impl Effects {
     /// No effect section at all.
     pub fn is_none(&self) -> bool {
-        self.cohesion.is_none()
+        self.pairs().is_empty()
     }
+
+    /// Set rig parameter `key` in the section that holds it, if the model has that section
+    /// (`false`: no section holds it, set it in `[parameters]`), so that a fitted model keeps
+    /// each key in one place.
+    pub fn set(&mut self, key: &str, x: f64) -> bool {
+        fn put<T>(s: &mut Option<T>, f: impl FnOnce(&mut T)) -> bool {
+            s.as_mut().map(f).is_some()
+        }
+        match key {
+            "seed_seed.cohesion_j_m3" => put(&mut self.cohesion, |c| c.seed_seed_j_m3 = x),
+            "seed_box.cohesion_j_m3" => put(&mut self.cohesion, |c| c.seed_box_j_m3 = x),
+            "seed_seed.adhesion_j_m2" => put(&mut self.adhesion, |c| c.seed_seed_j_m2 = x),
+            "seed_box.adhesion_j_m2" => put(&mut self.adhesion, |c| c.seed_box_j_m2 = x),
+            "seed_seed.jkr_surface_energy_j_m2" => {
+                put(&mut self.jkr, |c| c.seed_seed_surface_energy_j_m2 = x)
+            }
+            "seed_box.jkr_surface_energy_j_m2" => {
+                put(&mut self.jkr, |c| c.seed_box_surface_energy_j_m2 = x)
+            }
+            "seed_seed.epsd_rolling_friction" => {
+                put(&mut self.epsd_rolling, |c| c.seed_seed_friction = x)
+            }
+            "seed_box.epsd_rolling_friction" => {
+                put(&mut self.epsd_rolling, |c| c.seed_box_friction = x)
+            }
+            "seed_seed.bridge_volume_nl" => {
+                put(&mut self.liquid_bridge, |c| c.seed_seed_volume_nl = x)
+            }
+            "seed_box.bridge_volume_nl" => {
+                put(&mut self.liquid_bridge, |c| c.seed_box_volume_nl = x)
+            }
+            "surface_water_fraction" => {
+                put(&mut self.moisture_bridges, |c| c.surface_water_fraction = x)
+            }
+            _ => false,
+        }
+    }
+
+    /// The rig parameters the sections set, with their section's name.
+    pub fn pairs(&self) -> Vec<(&'static str, &'static str, f64)> {
+        let mut v = Vec::new();
+        let mut two = |name, keys: [&'static str; 2], x: Option<[f64; 2]>| {
+            if let Some(x) = x {
+                v.push((name, keys[0], x[0]));
+                v.push((name, keys[1], x[1]));
+            }
+        };
+        two(
+            "cohesion",
+            ["seed_seed.cohesion_j_m3", "seed_box.cohesion_j_m3"],
+            self.cohesion.map(|c| [c.seed_seed_j_m3, c.seed_box_j_m3]),
+        );
+        two(
+            "adhesion",
+            ["seed_seed.adhesion_j_m2", "seed_box.adhesion_j_m2"],
+            self.adhesion.map(|c| [c.seed_seed_j_m2, c.seed_box_j_m2]),
+        );
+        two(
+            "jkr",
+            [
+                "seed_seed.jkr_surface_energy_j_m2",
+                "seed_box.jkr_surface_energy_j_m2",
+            ],
+            self.jkr.map(|c| {
+                [
+                    c.seed_seed_surface_energy_j_m2,
+                    c.seed_box_surface_energy_j_m2,
+                ]
+            }),
+        );
+        two(
+            "epsd_rolling",
+            [
+                "seed_seed.epsd_rolling_friction",
+                "seed_box.epsd_rolling_friction",
+            ],
+            self.epsd_rolling
+                .map(|c| [c.seed_seed_friction, c.seed_box_friction]),
+        );
+        two(
+            "liquid_bridge",
+            ["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"],
+            self.liquid_bridge
+                .map(|c| [c.seed_seed_volume_nl, c.seed_box_volume_nl]),
+        );
+        if let Some(m) = self.moisture_bridges {
+            v.push((
+                "moisture_bridges",
+                "surface_water_fraction",
+                m.surface_water_fraction,
+            ));
+        }
+        v
+    }
+}
+
+/// Constant pull-off adhesion parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Adhesion {
+    /// Seed–seed surface energy Γ, J/m².
+    #[serde(default)]
+    pub seed_seed_j_m2: f64,
+    /// Seed–box surface energy Γ, J/m².
+    #[serde(default)]
+    pub seed_box_j_m2: f64,
+}
+
+/// JKR parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jkr {
+    /// Seed–seed surface energy γ, J/m².
+    #[serde(default)]
+    pub seed_seed_surface_energy_j_m2: f64,
+    /// Seed–box surface energy γ, J/m².
+    #[serde(default)]
+    pub seed_box_surface_energy_j_m2: f64,
+}
+
+/// EPSD rolling resistance parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpsdRolling {
+    /// Seed–seed rolling friction coefficient of the spring-dashpot.
+    #[serde(default)]
+    pub seed_seed_friction: f64,
+    /// Seed–box rolling friction coefficient of the spring-dashpot.
+    #[serde(default)]
+    pub seed_box_friction: f64,
+}
+
+/// Liquid bridges of one volume.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiquidBridge {
+    /// Seed–seed bridge volume, nL.
+    #[serde(default)]
+    pub seed_seed_volume_nl: f64,
+    /// Seed–box bridge volume, nL.
+    #[serde(default)]
+    pub seed_box_volume_nl: f64,
+}
+
+/// Liquid bridges from the moisture.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoistureBridges {
+    /// Fraction of the seeds' water on their skins (shared among the bridges).
+    #[serde(default)]
+    pub surface_water_fraction: f64,
 }
 
 /// Linear cohesion parameters.
@@ -106,9 +280,8 @@ impl Model {
     /// `VARIETY/KEY` entries of that variety, which win.
     pub fn sets_for(&self, variety: &str) -> Vec<String> {
         let mut m: BTreeMap<&str, f64> = BTreeMap::new();
-        if let Some(c) = self.effects.cohesion {
-            m.insert("seed_seed.cohesion_j_m3", c.seed_seed_j_m3);
-            m.insert("seed_box.cohesion_j_m3", c.seed_box_j_m3);
+        for (_, k, x) in self.effects.pairs() {
+            m.insert(k, x);
         }
         for (k, x) in &self.parameters {
             if !k.contains('/') {
@@ -137,6 +310,13 @@ impl Model {
             {
                 return Err(format!(
                     "parameters: {k:?}: {v:?} is not a variety (valid: jinong1, jinong2, jinong3)"
+                ));
+            }
+        }
+        for (name, k, _) in self.effects.pairs() {
+            if self.parameters.contains_key(k) {
+                return Err(format!(
+                    "parameters: {k:?} is also set by [effects.{name}]: set it in one place"
                 ));
             }
         }
@@ -706,4 +886,82 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
     );
     crate::out!("{s}");
     Ok(code)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(text: &str) -> Result<Model, String> {
+        let m: Model = toml::from_str(text).map_err(|e| e.to_string())?;
+        m.check()?;
+        Ok(m)
+    }
+
+    #[test]
+    fn effect_sections_become_the_runs_parameters_and_a_variety_entry_wins() {
+        let m = model(
+            "[parameters]\n\"jinong2/seed_seed.adhesion_j_m2\" = 50\n\
+             [effects.adhesion]\nseed_seed_j_m2 = 400\n\
+             [effects.liquid_bridge]\nseed_seed_volume_nl = 20\nseed_box_volume_nl = 5\n",
+        )
+        .unwrap();
+        let j1 = m.sets_for("jinong1");
+        for kv in [
+            "seed_seed.adhesion_j_m2=400",
+            "seed_box.adhesion_j_m2=0",
+            "seed_seed.bridge_volume_nl=20",
+            "seed_box.bridge_volume_nl=5",
+        ] {
+            assert!(j1.iter().any(|s| s == kv), "{kv} in {j1:?}");
+        }
+        assert!(
+            m.sets_for("jinong2")
+                .contains(&"seed_seed.adhesion_j_m2=50".to_string())
+        );
+        // A fit writes a key into its section, where the model has one.
+        let mut fitted = m.clone();
+        assert!(fitted.effects.set("seed_seed.bridge_volume_nl", 35.0));
+        assert!(!fitted.effects.set("seed_seed.jkr_surface_energy_j_m2", 1.0));
+        fitted.check().unwrap();
+        assert!(
+            fitted
+                .sets_for("jinong1")
+                .contains(&"seed_seed.bridge_volume_nl=35".to_string())
+        );
+        // Every key a section holds is set there.
+        let mut all = Effects {
+            cohesion: Some(Cohesion::default()),
+            adhesion: Some(Adhesion::default()),
+            jkr: Some(Jkr::default()),
+            epsd_rolling: Some(EpsdRolling::default()),
+            liquid_bridge: Some(LiquidBridge::default()),
+            moisture_bridges: Some(MoistureBridges::default()),
+        };
+        for (_, k, _) in all.pairs() {
+            assert!(all.set(k, 7.0), "{k}");
+        }
+        assert!(all.pairs().iter().all(|p| p.2 == 7.0));
+        // Written and read back, the model is the same.
+        let back: Model = toml::from_str(&toml::to_string_pretty(&m).unwrap()).unwrap();
+        assert_eq!(back, m);
+        assert!(Model::default().effects.is_none());
+    }
+
+    #[test]
+    fn a_key_set_twice_or_an_unknown_effect_field_is_refused_by_name() {
+        let e = model(
+            "[parameters]\n\"seed_seed.jkr_surface_energy_j_m2\" = 1\n\
+             [effects.jkr]\nseed_seed_surface_energy_j_m2 = 2\n",
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("seed_seed.jkr_surface_energy_j_m2") && e.contains("[effects.jkr]"),
+            "{e}"
+        );
+        let e = model("[effects.jkr]\nseed_seed_j_m2 = 2\n").unwrap_err();
+        assert!(e.contains("seed_seed_j_m2"), "{e}");
+        let e = model("[effects.magic]\nx = 1\n").unwrap_err();
+        assert!(e.contains("magic"), "{e}");
+    }
 }

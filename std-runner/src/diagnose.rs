@@ -425,7 +425,11 @@ fn model_at(base: &Model, params: &[Param], x: &[f64]) -> Model {
             } else {
                 format!("{}/{k}", p.variety)
             };
-            m.parameters.insert(key, *v);
+            // A plain key the model's `[effects.*]` section holds stays there (a key set in
+            // both places is refused when the model is read).
+            if !p.variety.is_empty() || !m.effects.set(&key, *v) {
+                m.parameters.insert(key, *v);
+            }
         }
     }
     m
