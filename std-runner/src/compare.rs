@@ -115,92 +115,55 @@ impl Effects {
     /// (`false`: no section holds it, set it in `[parameters]`), so that a fitted model keeps
     /// each key in one place.
     pub fn set(&mut self, key: &str, x: f64) -> bool {
-        fn put<T>(s: &mut Option<T>, f: impl FnOnce(&mut T)) -> bool {
-            s.as_mut().map(f).is_some()
-        }
-        match key {
-            "seed_seed.cohesion_j_m3" => put(&mut self.cohesion, |c| c.seed_seed_j_m3 = x),
-            "seed_box.cohesion_j_m3" => put(&mut self.cohesion, |c| c.seed_box_j_m3 = x),
-            "seed_seed.adhesion_j_m2" => put(&mut self.adhesion, |c| c.seed_seed_j_m2 = x),
-            "seed_box.adhesion_j_m2" => put(&mut self.adhesion, |c| c.seed_box_j_m2 = x),
-            "seed_seed.jkr_surface_energy_j_m2" => {
-                put(&mut self.jkr, |c| c.seed_seed_surface_energy_j_m2 = x)
-            }
-            "seed_box.jkr_surface_energy_j_m2" => {
-                put(&mut self.jkr, |c| c.seed_box_surface_energy_j_m2 = x)
-            }
-            "seed_seed.epsd_rolling_friction" => {
-                put(&mut self.epsd_rolling, |c| c.seed_seed_friction = x)
-            }
-            "seed_box.epsd_rolling_friction" => {
-                put(&mut self.epsd_rolling, |c| c.seed_box_friction = x)
-            }
-            "seed_seed.bridge_volume_nl" => {
-                put(&mut self.liquid_bridge, |c| c.seed_seed_volume_nl = x)
-            }
-            "seed_box.bridge_volume_nl" => {
-                put(&mut self.liquid_bridge, |c| c.seed_box_volume_nl = x)
-            }
-            "surface_water_fraction" => {
-                put(&mut self.moisture_bridges, |c| c.surface_water_fraction = x)
-            }
-            _ => false,
-        }
+        self.fields()
+            .into_iter()
+            .find(|f| f.1 == key)
+            .map(|f| *f.2 = x)
+            .is_some()
     }
 
     /// The rig parameters the sections set, with their section's name.
     pub fn pairs(&self) -> Vec<(&'static str, &'static str, f64)> {
-        let mut v = Vec::new();
-        let mut two = |name, keys: [&'static str; 2], x: Option<[f64; 2]>| {
-            if let Some(x) = x {
-                v.push((name, keys[0], x[0]));
-                v.push((name, keys[1], x[1]));
-            }
-        };
-        two(
-            "cohesion",
-            ["seed_seed.cohesion_j_m3", "seed_box.cohesion_j_m3"],
-            self.cohesion.map(|c| [c.seed_seed_j_m3, c.seed_box_j_m3]),
-        );
-        two(
-            "adhesion",
-            ["seed_seed.adhesion_j_m2", "seed_box.adhesion_j_m2"],
-            self.adhesion.map(|c| [c.seed_seed_j_m2, c.seed_box_j_m2]),
-        );
-        two(
-            "jkr",
-            [
-                "seed_seed.jkr_surface_energy_j_m2",
-                "seed_box.jkr_surface_energy_j_m2",
-            ],
-            self.jkr.map(|c| {
-                [
-                    c.seed_seed_surface_energy_j_m2,
-                    c.seed_box_surface_energy_j_m2,
-                ]
-            }),
-        );
-        two(
-            "epsd_rolling",
-            [
-                "seed_seed.epsd_rolling_friction",
-                "seed_box.epsd_rolling_friction",
-            ],
-            self.epsd_rolling
-                .map(|c| [c.seed_seed_friction, c.seed_box_friction]),
-        );
-        two(
-            "liquid_bridge",
-            ["seed_seed.bridge_volume_nl", "seed_box.bridge_volume_nl"],
-            self.liquid_bridge
-                .map(|c| [c.seed_seed_volume_nl, c.seed_box_volume_nl]),
-        );
-        if let Some(m) = self.moisture_bridges {
-            v.push((
-                "moisture_bridges",
-                "surface_water_fraction",
-                m.surface_water_fraction,
-            ));
+        let mut copy = self.clone();
+        copy.fields()
+            .into_iter()
+            .map(|(n, k, x)| (n, k, *x))
+            .collect()
+    }
+
+    /// Every field of the sections present: section, rig parameter, value (the one table of
+    /// which key each field is).
+    fn fields(&mut self) -> Vec<(&'static str, &'static str, &mut f64)> {
+        let mut v: Vec<(&'static str, &'static str, &mut f64)> = Vec::new();
+        if let Some(c) = &mut self.cohesion {
+            v.push(("cohesion", "seed_seed.cohesion_j_m3", &mut c.seed_seed_j_m3));
+            v.push(("cohesion", "seed_box.cohesion_j_m3", &mut c.seed_box_j_m3));
+        }
+        if let Some(c) = &mut self.adhesion {
+            v.push(("adhesion", "seed_seed.adhesion_j_m2", &mut c.seed_seed_j_m2));
+            v.push(("adhesion", "seed_box.adhesion_j_m2", &mut c.seed_box_j_m2));
+        }
+        if let Some(c) = &mut self.jkr {
+            let (s, b) = (
+                &mut c.seed_seed_surface_energy_j_m2,
+                &mut c.seed_box_surface_energy_j_m2,
+            );
+            v.push(("jkr", "seed_seed.jkr_surface_energy_j_m2", s));
+            v.push(("jkr", "seed_box.jkr_surface_energy_j_m2", b));
+        }
+        if let Some(c) = &mut self.epsd_rolling {
+            let (s, b) = (&mut c.seed_seed_friction, &mut c.seed_box_friction);
+            v.push(("epsd_rolling", "seed_seed.epsd_rolling_friction", s));
+            v.push(("epsd_rolling", "seed_box.epsd_rolling_friction", b));
+        }
+        if let Some(c) = &mut self.liquid_bridge {
+            let (s, b) = (&mut c.seed_seed_volume_nl, &mut c.seed_box_volume_nl);
+            v.push(("liquid_bridge", "seed_seed.bridge_volume_nl", s));
+            v.push(("liquid_bridge", "seed_box.bridge_volume_nl", b));
+        }
+        if let Some(c) = &mut self.moisture_bridges {
+            let f = &mut c.surface_water_fraction;
+            v.push(("moisture_bridges", "surface_water_fraction", f));
         }
         v
     }
