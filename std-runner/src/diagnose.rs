@@ -906,6 +906,9 @@ fn base_value(
     if let Some(x) = model.parameters.get(key) {
         return Ok(*x);
     }
+    if let Some((_, _, x)) = model.effects.pairs().into_iter().find(|p| p.1 == key) {
+        return Ok(x);
+    }
     for m in meas.iter().filter(|m| m.variety == variety) {
         if let Some(v) = compare::resolved(m, model, store, key)? {
             return v
@@ -1637,6 +1640,48 @@ mod tests {
             (var / formula - 1.0).abs() < 0.01,
             "sampled {var}, formula {formula}"
         );
+    }
+
+    /// A first step worse than the base: the search halves back only when the linearised
+    /// gain exceeds the χ² difference's noise. One row measured at 0 ± 1 (n = 1); the base
+    /// predicts 1 and the step 2, each with a standard error of 1 (sd 2 over 4 seeds): χ² 0.5
+    /// and 2.0, a difference whose noise is √(1.5 + 4.5) = 2.45 (4 z² f + 2 f², f = 1/2).
+    #[test]
+    fn halving_back_towards_the_base_needs_a_gain_above_the_noise() {
+        let meas = [Measurement {
+            line: 2,
+            rig: "pile".into(),
+            variety: "jinong1".into(),
+            spheres: None,
+            conditions: BTreeMap::new(),
+            quantity: "angle_of_repose_deg".into(),
+            mean: 0.0,
+            sd: 1.0,
+            n: 1.0,
+        }];
+        let ctx = Ctx {
+            meas: &meas,
+            store: Path::new("unused"),
+            jobs: 1,
+            w: vec![0.5],
+            points: 0,
+        };
+        let point = |x: f64, mean: f64| -> Sim {
+            let p = vec![Prediction {
+                mean,
+                sd: 2.0,
+                k: 4,
+            }];
+            let c = ctx.chi2(&p);
+            (vec![x], p, c)
+        };
+        let sims = vec![point(0.0, 1.0), point(1.0, 2.0)];
+        assert!((sims[0].2 - 0.5).abs() < 1e-12 && (sims[1].2 - 2.0).abs() < 1e-12);
+        let noise = (ctx.chi2_var(&sims[0].1) + ctx.chi2_var(&sims[1].1)).sqrt();
+        assert!((noise - 6f64.sqrt()).abs() < 1e-12, "{noise}");
+        let line = [(0.0, 0), (1.0, 1)];
+        assert_eq!(next_t(&sims, &line, &ctx, 4.0, 0.9 * noise), None);
+        assert_eq!(next_t(&sims, &line, &ctx, 4.0, 1.1 * noise), Some(0.5));
     }
 
     #[test]
