@@ -1811,13 +1811,22 @@ pub(crate) fn keyword_default(
     variety: &str,
     sets: &[String],
 ) -> Option<impl Fn(&str) -> Option<f64>> {
+    let specs = rig_specs(rig).ok()?;
+    let p = params::resolve(&specs, rig, None, sets).ok()?;
+    calibrated_resolver(rig, variety, &p)
+}
+
+/// [`keyword_default`]'s function for parameters already resolved (`p`).
+fn calibrated_resolver(
+    rig: &str,
+    variety: &str,
+    p: &std::collections::BTreeMap<String, params::Param>,
+) -> Option<impl Fn(&str) -> Option<f64> + use<>> {
     if !matches!(rig, "direct-shear" | "pile" | "bulk-density") {
         return None;
     }
     let v = VarietyArg::from_str(variety, true).ok()?.variety();
-    let specs = rig_specs(rig).ok()?;
-    let p = params::resolve(&specs, rig, None, sets).ok()?;
-    let (cal, box_mat) = calibrated_defaults(v, &p).ok()?;
+    let (cal, box_mat) = calibrated_defaults(v, p).ok()?;
     Some(move |key: &str| calibrated_value(v, &cal, box_mat, key))
 }
 
@@ -1842,17 +1851,16 @@ fn pour_key(req: &RunRequest) -> Option<String> {
     params.retain(|k, _| !after.contains(&k.as_str()));
     // A calibrated material given as its very number pours the sample the default does (the
     // same table to the bit), so it keys as the default, as the campaign store keys it.
-    if let (Ok(v), Ok(specs)) = (
-        VarietyArg::from_str(&req.variety, true).map(|a| a.variety()),
+    if let (Some(calibrated), Ok(specs)) = (
+        calibrated_resolver(&req.rig, &req.variety, &req.params),
         rig_specs(&req.rig),
-    ) && let Ok((cal, box_mat)) = calibrated_defaults(v, &req.params)
-    {
+    ) {
         for s in specs.iter().filter(|s| s.default == "calibrated") {
-            if let Some(params::Param::Number(x)) = params.get(s.key)
-                && calibrated_value(v, &cal, box_mat, s.key)
-                    .is_some_and(|d| d.to_bits() == x.to_bits())
+            if let Some(v) = params.get_mut(s.key)
+                && let params::Param::Number(x) = v
+                && calibrated(s.key).is_some_and(|d| d.to_bits() == x.to_bits())
             {
-                params.insert(s.key.to_string(), params::Param::Default);
+                *v = params::Param::Default;
             }
         }
     }

@@ -1592,13 +1592,9 @@ fn with_instrument_noise(mean: f64, sd: f64, k: usize, pct: f64, z: f64) -> (f64
 mod tests {
     use super::*;
 
-    /// The χ² variance a point's own noise gives, against sampling: predictions drawn around
-    /// a true mean with the point's standard error. Two rows: z₀ = 1.41 with f = 1/2 (the
-    /// noncentral case, 4 z² f + 2 f² = 4.5) and z₀ = 0 with f = 4/5 (2 f² = 1.28); 200,000
-    /// draws give the variance within 1 % (its own sampling error is about 0.5 %).
-    #[test]
-    fn a_points_chi2_variance_is_its_predictions_noise_propagated() {
-        let row = |mean: f64, sd: f64, n: f64| Measurement {
+    /// A measured row of a pile's angle (the rig and quantity do not matter here).
+    fn row(mean: f64, sd: f64, n: f64) -> Measurement {
+        Measurement {
             line: 2,
             rig: "pile".into(),
             variety: "jinong1".into(),
@@ -1608,15 +1604,28 @@ mod tests {
             mean,
             sd,
             n,
-        };
-        let meas = [row(0.0, 1.0, 1.0), row(5.0, 1.0, 4.0)];
-        let ctx = Ctx {
-            meas: &meas,
+        }
+    }
+
+    /// A context for `meas` that simulates nothing.
+    fn offline(meas: &[Measurement], w: Vec<f64>) -> Ctx<'_> {
+        Ctx {
+            meas,
             store: Path::new("unused"),
             jobs: 1,
-            w: Vec::new(),
+            w,
             points: 0,
-        };
+        }
+    }
+
+    /// The χ² variance a point's own noise gives, against sampling: predictions drawn around
+    /// a true mean with the point's standard error. Two rows: z₀ = 1.41 with f = 1/2 (the
+    /// noncentral case, 4 z² f + 2 f² = 4.5) and z₀ = 0 with f = 4/5 (2 f² = 1.28); 200,000
+    /// draws give the variance within 1 % (its own sampling error is about 0.5 %).
+    #[test]
+    fn a_points_chi2_variance_is_its_predictions_noise_propagated() {
+        let meas = [row(0.0, 1.0, 1.0), row(5.0, 1.0, 4.0)];
+        let ctx = offline(&meas, Vec::new());
         // Row 1: predicted sd 2 over k = 4 (own variance 1, f = 1/2); row 2: sd 2 over k = 4
         // against a measured standard error of 1/2 (f = 4/5).
         let truth = [(2.0, 2.0, 4), (5.0, 2.0, 4)];
@@ -1648,24 +1657,8 @@ mod tests {
     /// and 2.0, a difference whose noise is √(1.5 + 4.5) = 2.45 (4 z² f + 2 f², f = 1/2).
     #[test]
     fn halving_back_towards_the_base_needs_a_gain_above_the_noise() {
-        let meas = [Measurement {
-            line: 2,
-            rig: "pile".into(),
-            variety: "jinong1".into(),
-            spheres: None,
-            conditions: BTreeMap::new(),
-            quantity: "angle_of_repose_deg".into(),
-            mean: 0.0,
-            sd: 1.0,
-            n: 1.0,
-        }];
-        let ctx = Ctx {
-            meas: &meas,
-            store: Path::new("unused"),
-            jobs: 1,
-            w: vec![0.5],
-            points: 0,
-        };
+        let meas = [row(0.0, 1.0, 1.0)];
+        let ctx = offline(&meas, vec![0.5]);
         let point = |x: f64, mean: f64| -> Sim {
             let p = vec![Prediction {
                 mean,
