@@ -13,8 +13,10 @@
 //!    χ² minimum (responses that saturate, such as a pile's angle against rolling friction, are
 //!    far from linear); a first point worse than the base is followed back towards the base
 //!    only while the linearised gain exceeds the noise of a χ² difference (`Ctx::chi2_var`);
-//! 4. the best simulated point is the fit: its χ² is a simulated one, never an extrapolation,
-//!    and `--apply` writes exactly that point, so `chufa compare` of the new model reruns nothing.
+//! 4. the best simulated point is the fit (one parameter: the minimum of a quadratic surrogate
+//!    through every simulated point, spanned by simulations at 0.6 and 1.4 times that minimum,
+//!    then simulated): its χ² is a simulated one, never an extrapolation, and `--apply` writes
+//!    exactly that point, so `chufa compare` of the new model reruns nothing.
 //!
 //! Re-tuning the parameters the model already has (seed–seed friction, and the rolling friction
 //! when the model has it) is always a candidate. An effect is reported missing only if it beats
@@ -579,6 +581,99 @@ fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -
     (xs, curve)
 }
 
+/// The surrogate's minimum over the simulated range (extended by half its width upwards,
+/// within the bounds), the half-width of its Δχ² ≤ 3.84 interval, and the distance within
+/// which a simulated point counts as the minimum.
+fn surrogate_min(
+    ctx: &Ctx<'_>,
+    sims: &[Sim],
+    p: &Param,
+    b0: f64,
+    chi0: f64,
+) -> (f64, f64, f64, f64) {
+    let (xs, curve) = surrogate(ctx, sims);
+    let (xlo, xhi) = (
+        xs.first().copied().unwrap_or(p.lo),
+        xs.last().copied().unwrap_or(p.hi),
+    );
+    let (g0, g1) = (p.lo.max(xlo), p.hi.min(xhi + 0.5 * (xhi - xlo)));
+    let grid: Vec<(f64, f64)> = (0..=600)
+        .map(|g| {
+            let x = g0 + (g1 - g0) * g as f64 / 600.0;
+            (x, curve(x))
+        })
+        .collect();
+    let (xstar, cmin) = grid
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((b0, chi0));
+    let inside: Vec<f64> = grid
+        .iter()
+        .filter(|g| g.1 <= cmin + crit(1))
+        .map(|g| g.0)
+        .collect();
+    let half = match (inside.first(), inside.last()) {
+        (Some(a), Some(z)) => (xstar - a).abs().max((z - xstar).abs()),
+        _ => f64::INFINITY,
+    };
+    (
+        xstar,
+        half,
+        0.01 * (g1 - g0).abs().max(f64::MIN_POSITIVE),
+        cmin,
+    )
+}
+
+/// A one-parameter fit's surrogate minimum (as [`surrogate_min`]) after spanning it: points
+/// at 0.6 and 1.4 times `centre` are simulated unless one lies within 15 % of `centre`
+/// already, then around the surrogate's minimum likewise, up to [`RESPAN`] times or until no
+/// point is missing, while the surrogate promises a χ² more than χ²₀.₉₅(1) below the base's
+/// `chi0` (a smaller gain could not make the candidate significant, so simulations would not
+/// change the verdict). `simulate` runs a parameter point.
+fn respan(
+    ctx: &mut Ctx<'_>,
+    sims: &mut Vec<Sim>,
+    p: &Param,
+    b0: f64,
+    chi0: f64,
+    mut centre: f64,
+    mut simulate: impl FnMut(&mut Ctx<'_>, &[f64]) -> Result<Vec<Prediction>, String>,
+) -> Result<(f64, f64, f64), String> {
+    let mut found = (b0, f64::INFINITY, 0.0);
+    let mut promise = f64::INFINITY;
+    for round in 0..=RESPAN {
+        if round > 0 && promise <= crit(1) {
+            break;
+        }
+        let mut added = false;
+        for f in [0.6, 1.4] {
+            let x = (centre * f).clamp(p.lo, p.hi);
+            if centre != 0.0
+                && !sims
+                    .iter()
+                    .any(|s| (s.0[0] - x).abs() < 0.15 * centre.abs())
+            {
+                let pr = simulate(ctx, &[x])?;
+                let c = ctx.chi2(&pr);
+                sims.push((vec![x], pr, c));
+                added = true;
+            }
+        }
+        if round > 0 && !added {
+            break;
+        }
+        let f = surrogate_min(ctx, sims, p, b0, chi0);
+        found = (f.0, f.1, f.2);
+        promise = chi0 - f.3;
+        centre = found.0;
+    }
+    Ok(found)
+}
+
+/// Re-spans of a one-parameter surrogate around its own minimum (each at most two points).
+const RESPAN: usize = 2;
+
 /// The next t of a line search, or `None` when it has converged. The minimum must be
 /// bracketed by simulated points: a best point at the far end of the line doubles t (the
 /// linear step undershoots a response that flattens), one at the start halves the first
@@ -760,47 +855,15 @@ fn fit(
     // for an effect to pass.
     let unc: Vec<f64> = if params.len() == 1 {
         // Span the surrogate over ±40 % of the best point, so its slope is measured over more
-        // than the point-to-point scatter.
-        let xb0 = sims[bi].0[0];
-        for f in [0.6, 1.4] {
-            let x = (xb0 * f).clamp(params[0].lo, params[0].hi);
-            if xb0 != 0.0 && !sims.iter().any(|s| (s.0[0] - x).abs() < 0.15 * xb0.abs()) {
-                let x = vec![x];
-                let pr = ctx.predict(&model_at(base_model, params, &x))?;
-                let c = ctx.chi2(&pr);
-                sims.push((x, pr, c));
-            }
-        }
-        let (xstar, half, tol) = {
-            let (xs, curve) = surrogate(ctx, &sims);
-            let p = &params[0];
-            let (xlo, xhi) = (
-                xs.first().copied().unwrap_or(p.lo),
-                xs.last().copied().unwrap_or(p.hi),
-            );
-            let (g0, g1) = (p.lo.max(xlo), p.hi.min(xhi + 0.5 * (xhi - xlo)));
-            let grid: Vec<(f64, f64)> = (0..=600)
-                .map(|g| {
-                    let x = g0 + (g1 - g0) * g as f64 / 600.0;
-                    (x, curve(x))
-                })
-                .collect();
-            let (xstar, cmin) = grid
-                .iter()
-                .copied()
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap_or((b[0], chi0));
-            let inside: Vec<f64> = grid
-                .iter()
-                .filter(|g| g.1 <= cmin + crit(1))
-                .map(|g| g.0)
-                .collect();
-            let half = match (inside.first(), inside.last()) {
-                (Some(a), Some(z)) => (xstar - a).abs().max((z - xstar).abs()),
-                _ => f64::INFINITY,
-            };
-            (xstar, half, 0.01 * (g1 - g0).abs().max(f64::MIN_POSITIVE))
-        };
+        // than the point-to-point scatter; then over ±40 % of the surrogate's own minimum, up to
+        // `RESPAN` times while it promises a significant gain, so the minimum is not an
+        // extrapolation from points clustered on one side of it (a hidden seed–wall μs of 0.8:
+        // the points clustered at 0.27–0.62 around a noisy best point, 0.442, and the
+        // quadratic's minimum stayed at 0.558 ± 0.057).
+        let centre = sims[bi].0[0];
+        let (xstar, half, tol) = respan(ctx, &mut sims, &params[0], b[0], chi0, centre, |c, x| {
+            c.predict(&model_at(base_model, params, x))
+        })?;
         match (0..sims.len()).find(|&s| (sims[s].0[0] - xstar).abs() <= tol) {
             Some(s) => bi = s,
             None => {
@@ -1675,6 +1738,70 @@ mod tests {
         let line = [(0.0, 0), (1.0, 1)];
         assert_eq!(next_t(&sims, &line, &ctx, 4.0, 0.9 * noise), None);
         assert_eq!(next_t(&sims, &line, &ctx, 4.0, 1.1 * noise), Some(0.5));
+    }
+
+    /// Points clustered on one side of the minimum: the surrogate is spanned around its own
+    /// minimum until its span points exist, so that minimum is bracketed by simulations. One
+    /// row measured at 0 ± 1, predicted without noise (sd 0) by a response that flattens,
+    /// y = 3 (e^{-(x - 0.34)/0.1} - e^{-4.6}), which crosses 0 at 0.8 (a quadratic is only an
+    /// approximation of it): the spans around the best clustered point (0.46) alone give
+    /// 0.601 ± 0.216; the re-spans at 1.4 × 0.601 and 1.4 × 0.824 move the minimum to 0.663
+    /// ± 0.754, which holds 0.8 (computed apart in Python: the same least squares and grid).
+    #[test]
+    fn the_surrogate_is_spanned_around_its_own_minimum() {
+        let meas = [row(0.0, 1.0, 1.0)];
+        let mut ctx = offline(&meas, vec![1.0]);
+        let y = |x: f64| 3.0 * ((-(x - 0.34) / 0.1).exp() - (-4.6f64).exp());
+        let at = |x: f64| {
+            vec![Prediction {
+                mean: y(x),
+                sd: 0.0,
+                k: 4,
+            }]
+        };
+        let p = Param {
+            label: "k".into(),
+            variety: String::new(),
+            keys: vec!["k".into()],
+            lo: 0.0,
+            hi: 1.5,
+            base: 0.34,
+        };
+        let cluster = [0.34, 0.442, 0.46, 0.391, 0.4165, 0.429];
+        let mut sims: Vec<Sim> = cluster
+            .iter()
+            .map(|&x| {
+                let pr = at(x);
+                let c = ctx.chi2(&pr);
+                (vec![x], pr, c)
+            })
+            .collect();
+        let mut asked = Vec::new();
+        let chi0 = sims[0].2;
+        let (xstar, half, _) = respan(&mut ctx, &mut sims, &p, 0.34, chi0, 0.46, |_, x| {
+            asked.push(x[0]);
+            Ok(at(x[0]))
+        })
+        .unwrap();
+        // Round 0 spans the best point (0.6 × 0.46 lies within 15 % of 0.34, so only 1.4 ×);
+        // rounds 1 and 2 each add the upper span of the surrogate's minimum.
+        assert_eq!(asked.len(), 3, "{asked:?}");
+        assert!((asked[0] - 0.644).abs() < 1e-12, "{asked:?}");
+        assert!(asked[1] > 0.8 && asked[2] > asked[0], "{asked:?}");
+        let hi = asked.iter().copied().fold(0.0, f64::max);
+        assert!(
+            xstar > 0.46 && xstar < hi,
+            "minimum {xstar} bracketed by 0.46 and {hi}"
+        );
+        assert!((xstar - 0.8).abs() <= half, "{xstar} ± {half} holds 0.8");
+        // Spanned already: a second call simulates nothing and finds the same minimum.
+        let again = respan(&mut ctx, &mut sims, &p, 0.34, chi0, xstar, |_, _| {
+            Err("nothing left to simulate".into())
+        });
+        assert!(
+            again.is_ok_and(|f| (f.0 - xstar).abs() < 1e-9),
+            "spanned twice"
+        );
     }
 
     #[test]
