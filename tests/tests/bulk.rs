@@ -382,3 +382,52 @@ fn a_settling_phase_cut_off_at_its_limit_is_counted_not_taken_for_rest() {
     .unwrap();
     assert_eq!(seen, Some((Some(false), None, false)));
 }
+
+#[test]
+fn a_column_of_one_size_falls_without_gaining_energy() {
+    // Seeds released at rest can move only as fast as gravity makes them: their kinetic
+    // energy (translation and rotation) never exceeds the potential energy they have lost.
+    // Seeds of one size (a volume spread of 0, `size_spread = 0`) used to start on a lattice
+    // too tight for its jitter, up to 15 % of a radius deep in each other, and the column blew
+    // apart (0.29 J after 25 ms against 0.006 J of free fall). The 2 % allows for the
+    // integrator and for the few hundredths of a radius a jittered pair can still overlap.
+    let v: &'static dyn Variety = &chufa_seeds::Jinong1;
+    let (mats, _, dt) = jinong1_spheres(0.55, 0.05, 1);
+    let size = DVec3::splat(0.06);
+    let mass = 0.8 * v.density_kg_m3() * size.x * size.y * size.z;
+    let pour = Pour::new(sphere_seed(v), 0.0, 1).unwrap();
+    let b = chufa_rigs::OpenBox::new(mats, PMMA, pour, size, mass, 0.5, dt).unwrap();
+    let mut rig = chufa_rigs::Pile::new(b, 1.0).unwrap();
+    let one = Threads::new(1).unwrap();
+    // Energies from the first call on: (Σ m z, kinetic energy) then, and the largest excess
+    // of kinetic energy gained over 1.02 × the potential energy lost, with both and the time.
+    let mut start: Option<(f64, f64)> = None;
+    let mut worst: Option<(f64, f64, f64, f64)> = None;
+    let mut last = (0.0, 0.0);
+    execute(&mut rig, &PaperModel::default(), &one, |w, _| {
+        let (mut mz, mut ke) = (0.0, 0.0);
+        for b in w.bodies() {
+            mz += b.mass * b.position.z;
+            ke += b.kinetic_energy();
+        }
+        let (mz0, ke0) = *start.get_or_insert((mz, ke));
+        let (gained, lost) = (ke - ke0, 9.81 * (mz0 - mz));
+        let excess = gained - 1.02 * lost;
+        if worst.is_none_or(|x| excess > x.0) {
+            worst = Some((excess, gained, lost, w.time()));
+        }
+        last = (gained, lost);
+        // 40 ms: the column's lowest layers reach the floor.
+        w.time() < 0.04
+    })
+    .unwrap();
+    let (excess, gained, lost, t) = worst.unwrap();
+    assert!(
+        excess <= 0.0,
+        "kinetic energy gained {gained} J against {lost} J of potential energy lost at t = {t} s"
+    );
+    // And the column did fall, most of its lost energy still motion (few seeds have landed).
+    let (gained, lost) = last;
+    eprintln!("after 40 ms: {gained} J gained, {lost} J lost");
+    assert!(lost > 0.0 && gained > 0.5 * lost, "{gained} J of {lost} J");
+}

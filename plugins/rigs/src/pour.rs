@@ -14,6 +14,15 @@ use chufa_core::{BodyDesc, Clump, Error, MaterialTable, ParamError, SphereDef, W
 /// seed has a negative or absurd volume.
 pub const TRUNCATE_SD: f64 = 2.5;
 
+/// The least volume spread the pouring lattice is spaced for. Seeds of one size
+/// (`size_spread = 0`) are each as large as the reach, so at 2.05 reaches two neighbours the
+/// ±5 % jitter moves together start up to 15 % of a radius deep in each other: a monodisperse
+/// column of equivalent spheres blew apart (0.29 J of kinetic energy after 25 ms, where free
+/// fall gives 0.006 J), threw seeds out of a 60 mm pile box and ended short of the rim. Spaced
+/// for 0.15 the gap, 0.28 radii, exceeds the 0.23 the jitter can close. Every variety's measured
+/// spread lies above it (0.18–0.24), so their pours are unchanged.
+pub const LATTICE_MIN_CV: f64 = 0.15;
+
 /// The horizontal cross-section of a pouring column.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Region {
@@ -177,13 +186,16 @@ impl Pour {
 
     /// Radius of the sphere about its centre of mass that holds the largest possible seed, m.
     pub fn reach(&self) -> f64 {
-        let r = self
-            .template
+        self.template_reach() * libm::cbrt(1.0 + TRUNCATE_SD * self.cv_volume)
+    }
+
+    /// Radius of the sphere about its centre of mass that holds the mean seed, m.
+    fn template_reach(&self) -> f64 {
+        self.template
             .spheres
             .iter()
             .map(|s| s.offset.length() + s.radius)
-            .fold(0.0, f64::max);
-        r * libm::cbrt(1.0 + TRUNCATE_SD * self.cv_volume)
+            .fold(0.0, f64::max)
     }
 
     /// Number of smallest sphere radius over the population (for the Rayleigh time step), m.
@@ -197,11 +209,17 @@ impl Pour {
         r * libm::cbrt((1.0 - TRUNCATE_SD * self.cv_volume).max(0.05))
     }
 
-    /// Lattice pitch of the pouring column, m. With the ±5 % jitter of [`Pour::fill`] a few
-    /// neighbours can start overlapping (a 2,600-seed pile: 4–15 pairs, at most 7.7 % of a
-    /// radius); they are pushed apart in the first steps, long before the column lands.
+    /// Lattice pitch of the pouring column, m: 2.05 reaches of a population spread by at least
+    /// [`LATTICE_MIN_CV`]. With the ±5 % jitter of [`Pour::fill`] a few neighbours can start
+    /// overlapping (a 2,600-seed pile: 4–15 pairs, at most 7.7 % of a radius); they are pushed
+    /// apart in the first steps, long before the column lands.
     pub fn pitch(&self) -> f64 {
-        2.05 * self.reach()
+        // A measured spread keeps its pitch to the bit (the reach as it always was).
+        if self.cv_volume >= LATTICE_MIN_CV {
+            2.05 * self.reach()
+        } else {
+            2.05 * self.template_reach() * libm::cbrt(1.0 + TRUNCATE_SD * LATTICE_MIN_CV)
+        }
     }
 
     /// Seeds per lattice layer in `region`.
