@@ -582,8 +582,8 @@ fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -
 }
 
 /// The surrogate's minimum over the simulated range (extended by half its width upwards,
-/// within the bounds), the half-width of its Δχ² ≤ 3.84 interval, and the distance within
-/// which a simulated point counts as the minimum.
+/// within the bounds), the half-width of its Δχ² ≤ 3.84 interval, the distance within which a
+/// simulated point counts as the minimum, and the surrogate's χ² there.
 fn surrogate_min(
     ctx: &Ctx<'_>,
     sims: &[Sim],
@@ -1768,15 +1768,28 @@ mod tests {
             base: 0.34,
         };
         let cluster = [0.34, 0.442, 0.46, 0.391, 0.4165, 0.429];
-        let mut sims: Vec<Sim> = cluster
-            .iter()
-            .map(|&x| {
-                let pr = at(x);
-                let c = ctx.chi2(&pr);
-                (vec![x], pr, c)
-            })
-            .collect();
+        let clustered = |ctx: &Ctx<'_>| -> Vec<Sim> {
+            cluster
+                .iter()
+                .map(|&x| {
+                    let pr = at(x);
+                    let c = ctx.chi2(&pr);
+                    (vec![x], pr, c)
+                })
+                .collect()
+        };
+        // A base already within χ²₀.₉₅(1) of the surrogate's minimum: no gain worth a
+        // simulation is promised, so only the best point's span is simulated.
         let mut asked = Vec::new();
+        let mut sims = clustered(&ctx);
+        respan(&mut ctx, &mut sims, &p, 0.34, 3.0, 0.46, |_, x| {
+            asked.push(x[0]);
+            Ok(at(x[0]))
+        })
+        .unwrap();
+        assert_eq!(asked.len(), 1, "{asked:?}");
+        let mut asked = Vec::new();
+        let mut sims = clustered(&ctx);
         let chi0 = sims[0].2;
         let (xstar, half, _) = respan(&mut ctx, &mut sims, &p, 0.34, chi0, 0.46, |_, x| {
             asked.push(x[0]);
