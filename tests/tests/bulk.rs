@@ -389,8 +389,8 @@ fn a_column_of_one_size_falls_without_gaining_energy() {
     // energy (translation and rotation) never exceeds the potential energy they have lost.
     // Seeds of one size (a volume spread of 0, `size_spread = 0`) used to start on a lattice
     // too tight for its jitter, up to 15 % of a radius deep in each other, and the column blew
-    // apart (0.29 J after 25 ms against 0.006 J of free fall). The 2 % allows for the
-    // integrator and for the few hundredths of a radius a jittered pair can still overlap.
+    // apart (0.29 J after 25 ms against 0.007 J of free fall). Spaced for a spread of 0.15 no
+    // pair starts in contact; the 2 % allows for the integrator.
     let v: &'static dyn Variety = &chufa_seeds::Jinong1;
     let (mats, _, dt) = jinong1_spheres(0.55, 0.05, 1);
     let size = DVec3::splat(0.06);

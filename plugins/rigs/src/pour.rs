@@ -18,7 +18,7 @@ pub const TRUNCATE_SD: f64 = 2.5;
 /// (`size_spread = 0`) are each as large as the reach, so at 2.05 reaches two neighbours the
 /// ±5 % jitter moves together start up to 15 % of a radius deep in each other: a monodisperse
 /// column of equivalent spheres blew apart (0.29 J of kinetic energy after 25 ms, where free
-/// fall gives 0.006 J), threw seeds out of a 60 mm pile box and ended short of the rim. Spaced
+/// fall gives 0.007 J), threw seeds out of a 60 mm pile box and ended short of the rim. Spaced
 /// for 0.15 the gap, 0.28 radii, exceeds the 0.23 the jitter can close. Every variety's measured
 /// spread lies above it (0.18–0.24), so their pours are unchanged.
 pub const LATTICE_MIN_CV: f64 = 0.15;
