@@ -581,16 +581,22 @@ fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -
     (xs, curve)
 }
 
-/// The surrogate's minimum over the simulated range (extended by half its width upwards,
-/// within the bounds), the half-width of its Δχ² ≤ 3.84 interval, the distance within which a
-/// simulated point counts as the minimum, and the surrogate's χ² there.
-fn surrogate_min(
-    ctx: &Ctx<'_>,
-    sims: &[Sim],
-    p: &Param,
-    b0: f64,
-    chi0: f64,
-) -> (f64, f64, f64, f64) {
+/// Where a one-parameter surrogate puts its minimum.
+#[derive(Clone, Copy, Debug)]
+struct SurrogateMin {
+    /// The minimum's parameter value.
+    x: f64,
+    /// Half-width of its Δχ² ≤ 3.84 interval.
+    half: f64,
+    /// Distance within which a simulated point counts as the minimum.
+    tol: f64,
+    /// The surrogate's χ² there.
+    chi2: f64,
+}
+
+/// The surrogate's minimum over the simulated range, extended by half its width upwards
+/// within the bounds.
+fn surrogate_min(ctx: &Ctx<'_>, sims: &[Sim], p: &Param) -> SurrogateMin {
     let (xs, curve) = surrogate(ctx, sims);
     let (xlo, xhi) = (
         xs.first().copied().unwrap_or(p.lo),
@@ -603,70 +609,74 @@ fn surrogate_min(
             (x, curve(x))
         })
         .collect();
-    let (xstar, cmin) = grid
+    let (x, chi2) = grid
         .iter()
         .copied()
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((b0, chi0));
+        .unwrap_or((p.base, f64::INFINITY));
     let inside: Vec<f64> = grid
         .iter()
-        .filter(|g| g.1 <= cmin + crit(1))
+        .filter(|g| g.1 <= chi2 + crit(1))
         .map(|g| g.0)
         .collect();
     let half = match (inside.first(), inside.last()) {
-        (Some(a), Some(z)) => (xstar - a).abs().max((z - xstar).abs()),
+        (Some(a), Some(z)) => (x - a).abs().max((z - x).abs()),
         _ => f64::INFINITY,
     };
-    (
-        xstar,
+    SurrogateMin {
+        x,
         half,
-        0.01 * (g1 - g0).abs().max(f64::MIN_POSITIVE),
-        cmin,
-    )
+        tol: 0.01 * (g1 - g0).abs().max(f64::MIN_POSITIVE),
+        chi2,
+    }
 }
 
-/// A one-parameter fit's surrogate minimum (as [`surrogate_min`]) after spanning it: points
-/// at 0.6 and 1.4 times `centre` are simulated unless one lies within 15 % of `centre`
-/// already, then around the surrogate's minimum likewise, up to [`RESPAN`] times or until no
-/// point is missing, while the surrogate promises a χ² more than χ²₀.₉₅(1) below the base's
-/// `chi0` (a smaller gain could not make the candidate significant, so simulations would not
-/// change the verdict). `simulate` runs a parameter point.
+/// Simulate the points at 0.6 and 1.4 times `centre` that no simulated point lies within 15 %
+/// of `centre` of; whether any was missing.
+fn span(
+    ctx: &mut Ctx<'_>,
+    sims: &mut Vec<Sim>,
+    p: &Param,
+    centre: f64,
+    simulate: &mut impl FnMut(&mut Ctx<'_>, &[f64]) -> Result<Vec<Prediction>, String>,
+) -> Result<bool, String> {
+    let mut added = false;
+    for f in [0.6, 1.4] {
+        let x = (centre * f).clamp(p.lo, p.hi);
+        if centre != 0.0
+            && !sims
+                .iter()
+                .any(|s| (s.0[0] - x).abs() < 0.15 * centre.abs())
+        {
+            let pr = simulate(ctx, &[x])?;
+            let c = ctx.chi2(&pr);
+            sims.push((vec![x], pr, c));
+            added = true;
+        }
+    }
+    Ok(added)
+}
+
+/// A one-parameter fit's surrogate minimum after spanning it ([`span`]) around `centre`, then
+/// around the surrogate's minimum likewise, up to [`RESPAN`] times or until no point is
+/// missing, while the surrogate promises a χ² more than χ²₀.₉₅(1) below the base's `chi0` (a
+/// smaller gain could not make the candidate significant, so simulations would not change the
+/// verdict). `simulate` runs a parameter point.
 fn respan(
     ctx: &mut Ctx<'_>,
     sims: &mut Vec<Sim>,
     p: &Param,
-    b0: f64,
     chi0: f64,
-    mut centre: f64,
+    centre: f64,
     mut simulate: impl FnMut(&mut Ctx<'_>, &[f64]) -> Result<Vec<Prediction>, String>,
-) -> Result<(f64, f64, f64), String> {
-    let mut found = (b0, f64::INFINITY, 0.0);
-    let mut promise = f64::INFINITY;
-    for round in 0..=RESPAN {
-        if round > 0 && promise <= crit(1) {
+) -> Result<SurrogateMin, String> {
+    span(ctx, sims, p, centre, &mut simulate)?;
+    let mut found = surrogate_min(ctx, sims, p);
+    for _ in 0..RESPAN {
+        if chi0 - found.chi2 <= crit(1) || !span(ctx, sims, p, found.x, &mut simulate)? {
             break;
         }
-        let mut added = false;
-        for f in [0.6, 1.4] {
-            let x = (centre * f).clamp(p.lo, p.hi);
-            if centre != 0.0
-                && !sims
-                    .iter()
-                    .any(|s| (s.0[0] - x).abs() < 0.15 * centre.abs())
-            {
-                let pr = simulate(ctx, &[x])?;
-                let c = ctx.chi2(&pr);
-                sims.push((vec![x], pr, c));
-                added = true;
-            }
-        }
-        if round > 0 && !added {
-            break;
-        }
-        let f = surrogate_min(ctx, sims, p, b0, chi0);
-        found = (f.0, f.1, f.2);
-        promise = chi0 - f.3;
-        centre = found.0;
+        found = surrogate_min(ctx, sims, p);
     }
     Ok(found)
 }
@@ -861,7 +871,12 @@ fn fit(
         // the points clustered at 0.27–0.62 around a noisy best point, 0.442, and the
         // quadratic's minimum stayed at 0.558 ± 0.057).
         let centre = sims[bi].0[0];
-        let (xstar, half, tol) = respan(ctx, &mut sims, &params[0], b[0], chi0, centre, |c, x| {
+        let SurrogateMin {
+            x: xstar,
+            half,
+            tol,
+            ..
+        } = respan(ctx, &mut sims, &params[0], chi0, centre, |c, x| {
             c.predict(&model_at(base_model, params, x))
         })?;
         match (0..sims.len()).find(|&s| (sims[s].0[0] - xstar).abs() <= tol) {
@@ -1782,7 +1797,7 @@ mod tests {
         // simulation is promised, so only the best point's span is simulated.
         let mut asked = Vec::new();
         let mut sims = clustered(&ctx);
-        respan(&mut ctx, &mut sims, &p, 0.34, 3.0, 0.46, |_, x| {
+        respan(&mut ctx, &mut sims, &p, 3.0, 0.46, |_, x| {
             asked.push(x[0]);
             Ok(at(x[0]))
         })
@@ -1791,11 +1806,12 @@ mod tests {
         let mut asked = Vec::new();
         let mut sims = clustered(&ctx);
         let chi0 = sims[0].2;
-        let (xstar, half, _) = respan(&mut ctx, &mut sims, &p, 0.34, chi0, 0.46, |_, x| {
-            asked.push(x[0]);
-            Ok(at(x[0]))
-        })
-        .unwrap();
+        let SurrogateMin { x: xstar, half, .. } =
+            respan(&mut ctx, &mut sims, &p, chi0, 0.46, |_, x| {
+                asked.push(x[0]);
+                Ok(at(x[0]))
+            })
+            .unwrap();
         // Round 0 spans the best point (0.6 × 0.46 lies within 15 % of 0.34, so only 1.4 ×);
         // rounds 1 and 2 each add the upper span of the surrogate's minimum.
         assert_eq!(asked.len(), 3, "{asked:?}");
@@ -1808,11 +1824,11 @@ mod tests {
         );
         assert!((xstar - 0.8).abs() <= half, "{xstar} ± {half} holds 0.8");
         // Spanned already: a second call simulates nothing and finds the same minimum.
-        let again = respan(&mut ctx, &mut sims, &p, 0.34, chi0, xstar, |_, _| {
+        let again = respan(&mut ctx, &mut sims, &p, chi0, xstar, |_, _| {
             Err("nothing left to simulate".into())
         });
         assert!(
-            again.is_ok_and(|f| (f.0 - xstar).abs() < 1e-9),
+            again.is_ok_and(|f| (f.x - xstar).abs() < 1e-9),
             "spanned twice"
         );
     }

@@ -411,7 +411,7 @@ fn a_column_of_one_size_falls_without_gaining_energy() {
             ke += b.kinetic_energy();
         }
         let (mz0, ke0) = *start.get_or_insert((mz, ke));
-        let (gained, lost) = (ke - ke0, 9.81 * (mz0 - mz));
+        let (gained, lost) = (ke - ke0, -w.config().gravity.z * (mz0 - mz));
         let excess = gained - 1.02 * lost;
         if worst.is_none_or(|x| excess > x.0) {
             worst = Some((excess, gained, lost, w.time()));

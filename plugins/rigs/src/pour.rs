@@ -186,16 +186,18 @@ impl Pour {
 
     /// Radius of the sphere about its centre of mass that holds the largest possible seed, m.
     pub fn reach(&self) -> f64 {
-        self.template_reach() * libm::cbrt(1.0 + TRUNCATE_SD * self.cv_volume)
+        self.reach_at(self.cv_volume)
     }
 
-    /// Radius of the sphere about its centre of mass that holds the mean seed, m.
-    fn template_reach(&self) -> f64 {
-        self.template
+    /// [`Self::reach`] of a population of this template spread by `cv`, m.
+    fn reach_at(&self, cv: f64) -> f64 {
+        let r = self
+            .template
             .spheres
             .iter()
             .map(|s| s.offset.length() + s.radius)
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        r * libm::cbrt(1.0 + TRUNCATE_SD * cv)
     }
 
     /// Number of smallest sphere radius over the population (for the Rayleigh time step), m.
@@ -214,12 +216,7 @@ impl Pour {
     /// overlapping (a 2,600-seed pile: 4–15 pairs, at most 7.7 % of a radius); they are pushed
     /// apart in the first steps, long before the column lands.
     pub fn pitch(&self) -> f64 {
-        // A measured spread keeps its pitch to the bit (the reach as it always was).
-        if self.cv_volume >= LATTICE_MIN_CV {
-            2.05 * self.reach()
-        } else {
-            2.05 * self.template_reach() * libm::cbrt(1.0 + TRUNCATE_SD * LATTICE_MIN_CV)
-        }
+        2.05 * self.reach_at(self.cv_volume.max(LATTICE_MIN_CV))
     }
 
     /// Seeds per lattice layer in `region`.
