@@ -359,6 +359,34 @@ fn bulk_density_lies_between_loose_and_close_packing() {
 }
 
 #[test]
+fn seeds_that_fall_off_the_box_leave_without_touching_what_stays() {
+    // The struck heap falls off the box and leaves the run 25 mm below it; kept on the catch
+    // floor instead, it touches nothing in the box, so the result is the same to the bit (a
+    // removed seed still in contact with one in the box would change it).
+    let run = |gone_depth_m: f64| {
+        let mut b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
+        b.gone_depth_m = gone_depth_m;
+        let mut rig = chufa_rigs::BulkDensity::new(b);
+        let one = Threads::new(1).unwrap();
+        let mut bodies = 0;
+        let out = execute(&mut rig, &PaperModel::default(), &one, |w, _| {
+            bodies = w.bodies().len();
+            true
+        })
+        .unwrap();
+        (out.outputs, bodies)
+    };
+    let (kept, all) = run(f64::INFINITY);
+    let (left, fewer) = run(chufa_rigs::bulk::GONE_DEPTH_M);
+    assert_eq!(kept, left);
+    // The struck heap (about a fifth of the pour) did leave.
+    assert!(
+        (fewer as f64) < 0.95 * all as f64,
+        "{fewer} seeds left of {all}"
+    );
+}
+
+#[test]
 fn a_settling_phase_cut_off_at_its_limit_is_counted_not_taken_for_rest() {
     let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
     let mut rig = chufa_rigs::BulkDensity::new(b);

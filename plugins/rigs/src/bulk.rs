@@ -3,8 +3,12 @@
 //! moving across the box top, and let them come to rest; the pile then raises its right baffle
 //! and lets the seeds run out.
 //!
-//! Seeds leaving the box fall onto a catch floor [`SINK_DEPTH_M`] below the box bottom, far
-//! enough not to touch what stays in the box (the real tests catch them on a table or tray).
+//! Seeds leaving the box fall towards a catch floor [`SINK_DEPTH_M`] below the box bottom and
+//! leave the simulation when they have fallen [`GONE_DEPTH_M`] below it, as EDEM deletes
+//! particles that leave its domain. Kept on the floor, they cost the 60 mm pile 40 % of its run
+//! (18.1 s against 11.0 s, the same bits), and in the full-size pile their heap rose to the
+//! outlet and dammed the run-out (seed 1 of equivalent spheres kept 431.0 g at 27.7°; with the
+//! seeds gone, 390.1 g at 29.0°): what stays in the box must not depend on where the floor is.
 //!
 //! Phases end by the kinetic-energy criterion of [`crate::pour::at_rest`] (fast profile and
 //! paper profile alike), after at least [`MIN_PHASE_S`] and at most [`MAX_PHASE_S`] each; the
@@ -31,6 +35,10 @@ use chufa_core::{
 pub const MAX_SEEDS: usize = 200_000;
 /// Depth of the catch floor below the box bottom, m.
 pub const SINK_DEPTH_M: f64 = 0.05;
+/// Depth below the box bottom at which a seed's centre of mass leaves the simulation, m: half
+/// the catch floor's depth, so that a seed is gone before it lands (it cannot come back up), and
+/// more than two seed diameters, so that what touches a seed falling there has left the box too.
+pub const GONE_DEPTH_M: f64 = 0.5 * SINK_DEPTH_M;
 /// Rest criterion: the one of the direct shear.
 pub use crate::direct_shear::REST_SPEED_M_S;
 /// Shortest time a settling phase lasts, s (so that a momentarily slow sample is not taken for
@@ -108,6 +116,9 @@ pub struct OpenBox {
     pub scraper_speed_m_s: f64,
     /// Time step, s.
     pub dt: f64,
+    /// Depth below the box bottom at which a falling seed leaves the simulation, m
+    /// ([`GONE_DEPTH_M`]; `f64::INFINITY` keeps every seed, on the catch floor).
+    pub gone_depth_m: f64,
     n_seeds: usize,
 }
 
@@ -183,6 +194,7 @@ impl OpenBox {
             pour_mass_kg,
             scraper_speed_m_s,
             dt,
+            gone_depth_m: GONE_DEPTH_M,
             n_seeds,
         })
     }
@@ -421,6 +433,10 @@ impl OpenBox {
     /// mass over the footprint when the pour has settled; a pour short of the rim ends in
     /// `SHORT`.
     fn control(&self, world: &mut World<'_>, run: &mut Progress) {
+        let gone = -self.gone_depth_m;
+        if world.bodies().iter().any(|b| b.position.z < gone) {
+            world.remove_bodies(|_, b, _| b.position.z < gone);
+        }
         let t = world.time();
         let Progress {
             phase,
