@@ -328,6 +328,9 @@ pub struct Diagnosis {
     pub candidates: Vec<Candidate>,
     /// The missing effect, or `none`.
     pub verdict: String,
+    /// Other significant effects whose χ² lies within χ²₀.₉₅(1) of the verdict's: the data
+    /// cannot tell them from it (constant-torque and EPSD rolling resistance in a pile, say).
+    pub rivals: Vec<String>,
     /// Why the verdict.
     pub reason: String,
     /// The test the verdict rests on.
@@ -1100,6 +1103,7 @@ pub fn diagnose(
         agrees: chi0 <= limit,
         candidates: Vec::new(),
         verdict: "none".into(),
+        rivals: Vec::new(),
         reason: String::new(),
         test,
         present: Vec::new(),
@@ -1242,8 +1246,18 @@ pub fn diagnose(
             cands.push(cand);
         }
     }
+    decide(&mut d, &mut cands, chi0);
+    d.candidates = cands;
+    d.points = ctx.points;
+    d.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(d)
+}
+
+/// Rank the candidates (re-tuning first in `cands`) and set the verdict: the significant effect
+/// of least χ², its reason, and its rivals.
+fn decide(d: &mut Diagnosis, cands: &mut [Candidate], chi0: f64) {
     let rt_chi = cands[0].chi2;
-    for c in &mut cands {
+    for c in cands.iter_mut() {
         c.gain_over_retune = rt_chi - c.chi2;
         c.significant = c.kind != "retune" && c.gain_over_retune > c.critical;
     }
@@ -1259,6 +1273,20 @@ pub fn diagnose(
                 "{} lowers chi2 from {chi0:.2} to {:.2}, {:.2} below re-tuning's {rt_chi:.2} (> {:.2})",
                 w.name, w.chi2, w.gain_over_retune, w.critical
             );
+            // A rival within χ²₀.₉₅(1) is not worse at 5 %: the verdict names the best fit, not
+            // the only one the data allow.
+            let near = crit(1);
+            for r in cands
+                .iter()
+                .filter(|c| c.significant && c.name != w.name && c.chi2 - w.chi2 < near)
+            {
+                let _ = write!(
+                    d.reason,
+                    "; {} fits within {near:.2} of it (chi2 {:.2}): these data cannot tell them apart",
+                    r.name, r.chi2
+                );
+                d.rivals.push(r.name.clone());
+            }
         }
         None => {
             d.reason = format!(
@@ -1267,10 +1295,6 @@ pub fn diagnose(
             );
         }
     }
-    d.candidates = cands;
-    d.points = ctx.points;
-    d.wall_time_s = t0.elapsed().as_secs_f64();
-    Ok(d)
 }
 
 fn candidate(
@@ -1683,6 +1707,62 @@ mod tests {
             sd,
             n,
         }
+    }
+
+    /// The verdict names the best significant effect and, as rivals, the significant effects
+    /// within χ²₀.₉₅(1) = 3.84 of it (the hidden EPSD rolling resistance of docs/diagnose.md:
+    /// constant torque χ² 0.36, EPSD 2.71, re-tuning 385.38); one 3.84 or more behind is no
+    /// rival, and an effect that does not beat re-tuning is none either.
+    #[test]
+    fn a_rival_within_the_margin_is_named_beside_the_verdict() {
+        let m = Model::default();
+        let cand = |name: &str, kind: &str, chi2: f64| {
+            let fit = Fit {
+                x: vec![0.0],
+                chi2,
+                unc: vec![0.0],
+                points: 1,
+                trace: Vec::new(),
+            };
+            let mut c = candidate(name, kind, &m, &[], fit, 941.75);
+            c.critical = crit(1);
+            c
+        };
+        let decided = |chi2s: [f64; 4]| {
+            let mut d = Diagnosis {
+                rows: 2,
+                chi2: 941.75,
+                rmse: 13.2,
+                agreement_limit: crit(2),
+                agrees: false,
+                candidates: Vec::new(),
+                verdict: "none".into(),
+                rivals: Vec::new(),
+                reason: String::new(),
+                test: String::new(),
+                present: Vec::new(),
+                points: 0,
+                wall_time_s: 0.0,
+            };
+            let mut cands = vec![
+                cand("retune", "retune", chi2s[0]),
+                cand("rolling_resistance", "effect", chi2s[1]),
+                cand("epsd_rolling", "effect", chi2s[2]),
+                cand("adhesion", "effect", chi2s[3]),
+            ];
+            decide(&mut d, &mut cands, 941.75);
+            d
+        };
+        let d = decided([385.38, 0.36, 2.71, 383.0]);
+        assert_eq!(d.verdict, "rolling_resistance");
+        assert_eq!(d.rivals, ["epsd_rolling"]);
+        assert!(d.reason.contains("cannot tell them apart"), "{}", d.reason);
+        // 4.2 behind: significant itself, but no rival; adhesion (2.38 below re-tuning, under
+        // its margin) is never one.
+        let d = decided([385.38, 0.36, 4.56, 383.0]);
+        assert_eq!(d.verdict, "rolling_resistance");
+        assert!(d.rivals.is_empty(), "{:?}", d.rivals);
+        assert!(!d.reason.contains("apart"), "{}", d.reason);
     }
 
     /// A context for `meas` that simulates nothing.
