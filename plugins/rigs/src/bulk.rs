@@ -116,7 +116,7 @@ pub struct OpenBox {
     pub scraper_speed_m_s: f64,
     /// Time step, s.
     pub dt: f64,
-    /// Depth below the box bottom at which a falling seed leaves the simulation, m
+    /// Depth below the box bottom at which a falling seed leaves the simulation, m: positive
     /// ([`GONE_DEPTH_M`]; `f64::INFINITY` keeps every seed, on the catch floor).
     pub gone_depth_m: f64,
     n_seeds: usize,
