@@ -1246,16 +1246,16 @@ pub fn diagnose(
             cands.push(cand);
         }
     }
-    decide(&mut d, &mut cands, chi0);
+    (d.verdict, d.reason, d.rivals) = decide(&mut cands, chi0);
     d.candidates = cands;
     d.points = ctx.points;
     d.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(d)
 }
 
-/// Rank the candidates (re-tuning first in `cands`) and set the verdict: the significant effect
-/// of least χ², its reason, and its rivals.
-fn decide(d: &mut Diagnosis, cands: &mut [Candidate], chi0: f64) {
+/// Rank the candidates (re-tuning first in `cands`) and decide: the verdict (the significant
+/// effect of least χ², or `none`), its reason, and its rivals.
+fn decide(cands: &mut [Candidate], chi0: f64) -> (String, String, Vec<String>) {
     let rt_chi = cands[0].chi2;
     for c in cands.iter_mut() {
         c.gain_over_retune = rt_chi - c.chi2;
@@ -1266,10 +1266,10 @@ fn decide(d: &mut Diagnosis, cands: &mut [Candidate], chi0: f64) {
         .iter()
         .filter(|c| c.significant)
         .min_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    match winner {
+    let mut rivals = Vec::new();
+    let reason = match winner {
         Some(w) => {
-            d.verdict = w.name.clone();
-            d.reason = format!(
+            let mut reason = format!(
                 "{} lowers chi2 from {chi0:.2} to {:.2}, {:.2} below re-tuning's {rt_chi:.2} (> {:.2})",
                 w.name, w.chi2, w.gain_over_retune, w.critical
             );
@@ -1281,20 +1281,21 @@ fn decide(d: &mut Diagnosis, cands: &mut [Candidate], chi0: f64) {
                 .filter(|c| c.significant && c.name != w.name && c.chi2 - w.chi2 < near)
             {
                 let _ = write!(
-                    d.reason,
+                    reason,
                     "; {} fits within {near:.2} of it (chi2 {:.2}): these data cannot tell them apart",
                     r.name, r.chi2
                 );
-                d.rivals.push(r.name.clone());
+                rivals.push(r.name.clone());
             }
+            reason
         }
-        None => {
-            d.reason = format!(
-                "no effect beats re-tuning (chi2 {rt_chi:.2}) by its chi2_0.95 margin; \
-                 re-tuning lowers chi2 from {chi0:.2} to {rt_chi:.2}"
-            );
-        }
-    }
+        None => format!(
+            "no effect beats re-tuning (chi2 {rt_chi:.2}) by its chi2_0.95 margin; \
+             re-tuning lowers chi2 from {chi0:.2} to {rt_chi:.2}"
+        ),
+    };
+    let verdict = winner.map_or_else(|| "none".to_string(), |w| w.name.clone());
+    (verdict, reason, rivals)
 }
 
 fn candidate(
@@ -1724,45 +1725,27 @@ mod tests {
                 points: 1,
                 trace: Vec::new(),
             };
-            let mut c = candidate(name, kind, &m, &[], fit, 941.75);
-            c.critical = crit(1);
-            c
+            candidate(name, kind, &m, &[], fit, 941.75)
         };
         let decided = |chi2s: [f64; 4]| {
-            let mut d = Diagnosis {
-                rows: 2,
-                chi2: 941.75,
-                rmse: 13.2,
-                agreement_limit: crit(2),
-                agrees: false,
-                candidates: Vec::new(),
-                verdict: "none".into(),
-                rivals: Vec::new(),
-                reason: String::new(),
-                test: String::new(),
-                present: Vec::new(),
-                points: 0,
-                wall_time_s: 0.0,
-            };
             let mut cands = vec![
                 cand("retune", "retune", chi2s[0]),
                 cand("rolling_resistance", "effect", chi2s[1]),
                 cand("epsd_rolling", "effect", chi2s[2]),
                 cand("adhesion", "effect", chi2s[3]),
             ];
-            decide(&mut d, &mut cands, 941.75);
-            d
+            decide(&mut cands, 941.75)
         };
-        let d = decided([385.38, 0.36, 2.71, 383.0]);
-        assert_eq!(d.verdict, "rolling_resistance");
-        assert_eq!(d.rivals, ["epsd_rolling"]);
-        assert!(d.reason.contains("cannot tell them apart"), "{}", d.reason);
+        let (verdict, reason, rivals) = decided([385.38, 0.36, 2.71, 383.0]);
+        assert_eq!(verdict, "rolling_resistance");
+        assert_eq!(rivals, ["epsd_rolling"]);
+        assert!(reason.contains("cannot tell them apart"), "{reason}");
         // 4.2 behind: significant itself, but no rival; adhesion (2.38 below re-tuning, under
         // its margin) is never one.
-        let d = decided([385.38, 0.36, 4.56, 383.0]);
-        assert_eq!(d.verdict, "rolling_resistance");
-        assert!(d.rivals.is_empty(), "{:?}", d.rivals);
-        assert!(!d.reason.contains("apart"), "{}", d.reason);
+        let (verdict, reason, rivals) = decided([385.38, 0.36, 4.56, 383.0]);
+        assert_eq!(verdict, "rolling_resistance");
+        assert!(rivals.is_empty(), "{rivals:?}");
+        assert!(!reason.contains("apart"), "{reason}");
     }
 
     /// A context for `meas` that simulates nothing.
