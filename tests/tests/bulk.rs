@@ -387,6 +387,27 @@ fn seeds_that_fall_off_the_box_leave_without_touching_what_stays() {
 }
 
 #[test]
+fn a_removal_depth_that_is_not_below_the_floor_is_refused() {
+    // At 0 or above the floor the removal would delete seeds resting in the box; NaN would
+    // silently keep every seed. Each names the field before a step is taken.
+    for bad in [0.0, -0.01, f64::NAN] {
+        let mut b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
+        b.gone_depth_m = bad;
+        let mut rig = chufa_rigs::BulkDensity::new(b);
+        let one = Threads::new(1).unwrap();
+        let mut stepped = false;
+        let e = execute(&mut rig, &PaperModel::default(), &one, |_, _| {
+            stepped = true;
+            true
+        })
+        .err()
+        .unwrap_or_else(|| panic!("gone_depth_m = {bad} was accepted"));
+        assert!(e.to_string().contains("gone_depth_m"), "{bad}: {e}");
+        assert!(!stepped, "{bad}: the run stepped before refusing");
+    }
+}
+
+#[test]
 fn a_settling_phase_cut_off_at_its_limit_is_counted_not_taken_for_rest() {
     let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
     let mut rig = chufa_rigs::BulkDensity::new(b);

@@ -246,6 +246,16 @@ impl OpenBox {
     }
 
     fn setup(&self, world: &mut World<'_>) -> Result<(), Error> {
+        // Checked here rather than in `new`: the field is public, set after construction. Zero
+        // or a negative depth would delete seeds resting on the box floor; NaN would keep all.
+        if !(self.gone_depth_m > 0.0) {
+            return Err(ParamError {
+                field: "gone_depth_m",
+                value: self.gone_depth_m,
+                range: "(0, inf] m below the box floor",
+            }
+            .into());
+        }
         let (l, w, h, m) = (self.size.x, self.size.y, self.size.z, self.box_material);
         let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
         world.add_wall(rect(
