@@ -218,7 +218,9 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     // linear cohesion (∝ overlap) acts mostly at high stress. Eight measured replicates: with
     // four, the 2 % instrument noise pulls the fit to 230 ± 92 J/m² (measured), since the
     // loaded height that tells adhesion apart moves by only 4 mm at 25 kPa; with eight it is
-    // 455 ± 122 and the RMSE falls from 1.23 to 0.61 sd (a ratio of 0.49: close to the limit).
+    // 455 ± 122 and the RMSE falls from 1.23 to 0.61 sd (a ratio of 0.49: at the limit, and by
+    // construction: the noise of 8 measured and 4 model seeds alone leaves 0.600 sd after a
+    // perfect fit, docs/diagnose.md. Any change to the shear rig or the search re-draws it.)
     let g = hidden(
         &d,
         &Hidden {
