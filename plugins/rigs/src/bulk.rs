@@ -248,7 +248,7 @@ impl OpenBox {
     fn setup(&self, world: &mut World<'_>) -> Result<(), Error> {
         // Checked here rather than in `new`: the field is public, set after construction. Zero
         // or a negative depth would delete seeds resting on the box floor; NaN would keep all.
-        if !(self.gone_depth_m > 0.0) {
+        if self.gone_depth_m.is_nan() || self.gone_depth_m <= 0.0 {
             return Err(ParamError {
                 field: "gone_depth_m",
                 value: self.gone_depth_m,
