@@ -116,8 +116,9 @@ pub struct OpenBox {
     pub scraper_speed_m_s: f64,
     /// Time step, s.
     pub dt: f64,
-    /// Depth below the box bottom at which a falling seed leaves the simulation, m: positive
-    /// ([`GONE_DEPTH_M`]; `f64::INFINITY` keeps every seed, on the catch floor).
+    /// Depth below the box bottom at which a falling seed leaves the simulation, m: at least
+    /// the seeds' reach, so that a removed seed touches nothing in the box ([`GONE_DEPTH_M`];
+    /// `f64::INFINITY` keeps every seed, on the catch floor).
     pub gone_depth_m: f64,
     n_seeds: usize,
 }
@@ -246,13 +247,15 @@ impl OpenBox {
     }
 
     fn setup(&self, world: &mut World<'_>) -> Result<(), Error> {
-        // Checked here rather than in `new`: the field is public, set after construction. Zero
-        // or a negative depth would delete seeds resting on the box floor; NaN would keep all.
-        if self.gone_depth_m.is_nan() || self.gone_depth_m <= 0.0 {
+        // Checked here rather than in `new`: the field is public, set after construction. A
+        // seed removed less than its reach below the floor could still touch the box (one
+        // leaving over the edge), a negative depth would delete seeds resting in it, and NaN
+        // would keep every seed.
+        if self.gone_depth_m.is_nan() || self.gone_depth_m < self.pour.reach() {
             return Err(ParamError {
                 field: "gone_depth_m",
                 value: self.gone_depth_m,
-                range: "(0, inf] m below the box floor",
+                range: "at least the seeds' reach below the box floor (about 6 mm for the tiger nuts; inf keeps every seed), m",
             }
             .into());
         }
