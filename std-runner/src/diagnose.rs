@@ -1267,7 +1267,7 @@ fn decide(cands: &mut [Candidate], chi0: f64) -> (String, String, Vec<String>) {
         .filter(|c| c.significant)
         .min_by(|a, b| a.chi2.total_cmp(&b.chi2));
     let mut rivals = Vec::new();
-    let reason = match winner {
+    let (verdict, reason) = match winner {
         Some(w) => {
             let mut reason = format!(
                 "{} lowers chi2 from {chi0:.2} to {:.2}, {:.2} below re-tuning's {rt_chi:.2} (> {:.2})",
@@ -1287,14 +1287,16 @@ fn decide(cands: &mut [Candidate], chi0: f64) -> (String, String, Vec<String>) {
                 );
                 rivals.push(r.name.clone());
             }
-            reason
+            (w.name.clone(), reason)
         }
-        None => format!(
-            "no effect beats re-tuning (chi2 {rt_chi:.2}) by its chi2_0.95 margin; \
-             re-tuning lowers chi2 from {chi0:.2} to {rt_chi:.2}"
+        None => (
+            "none".to_string(),
+            format!(
+                "no effect beats re-tuning (chi2 {rt_chi:.2}) by its chi2_0.95 margin; \
+                 re-tuning lowers chi2 from {chi0:.2} to {rt_chi:.2}"
+            ),
         ),
     };
-    let verdict = winner.map_or_else(|| "none".to_string(), |w| w.name.clone());
     (verdict, reason, rivals)
 }
 

@@ -388,10 +388,11 @@ fn seeds_that_fall_off_the_box_leave_without_touching_what_stays() {
 
 #[test]
 fn a_removal_depth_short_of_a_seeds_reach_below_the_floor_is_refused() {
-    // Less than a seed's reach (about 4.4 mm for these spheres) below the floor a removed seed
-    // could still touch the box, above it the removal would delete seeds resting in it, and
-    // NaN would silently keep every seed. Each names the field before a step is taken.
-    for bad in [0.0, 0.004, -0.01, f64::NAN] {
+    // Less than a seed's reach below the floor (here 4.43 mm × ∛(1 + 2.5 × 0.23) = 5.15 mm, the
+    // largest sphere of the spread) a removed seed could still touch the box, above it the
+    // removal would delete seeds resting in it, and NaN would silently keep every seed. Each
+    // names the field before a step is taken; 5 mm tests the bound, not the mean radius.
+    for bad in [0.0, 0.004, 0.005, -0.01, f64::NAN] {
         let mut b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.65, 0.55, 0.05, 1);
         b.gone_depth_m = bad;
         let mut rig = chufa_rigs::BulkDensity::new(b);
