@@ -22,15 +22,18 @@ use std::sync::Mutex;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// Line-search simulations after the first full step (`--refine`) for the heap diagnoses: one
-/// instead of the command's default three. A one-parameter fit (the hidden rolling resistance)
-/// ends at the minimum of a surrogate drawn through every simulated point and simulates that
-/// minimum, so the extra line points bought little (measured, same data: 0.0347 ± 0.0087
-/// against 0.0365 ± 0.012 with three, RMSE 5.64 -> 0.36 against -> 0.92, 308 s against 601 s);
-/// the two-parameter re-tuning set still recovers μr within its interval (0.031 ± 0.028 for
-/// 0.02, RMSE 3.45 -> 0.92; 127 s against 246 s). The adhesion set keeps three: with one its
-/// RMSE fell only from 1.23 to 0.66 sd (a ratio of 0.53, above the half).
-const HEAP_REFINE: &str = "1";
+/// Line-search simulations after the first full step (`--refine`): one instead of the
+/// command's default three, in every set. A one-parameter fit ends at the minimum of a surrogate
+/// drawn through every simulated point and simulates that minimum, so the extra line points
+/// bought little. Measured on the same data:
+/// - rolling resistance: 0.0347 ± 0.0087 against 0.0365 ± 0.012 with three, RMSE 5.64 -> 0.36
+///   against -> 0.92, 308 s against 601 s;
+/// - re-tuning (two parameters): still recovers μr within its interval, 0.031 ± 0.028 for
+///   0.02, RMSE 3.45 -> 0.92, 127 s against 246 s;
+/// - adhesion at 10–100 kPa: 396.8 ± 166.7 against 434.2 ± 174.9, RMSE 1.942 -> 0.388 against
+///   -> 0.367, 19 points against 22. (At 25–200 kPa one line point left a ratio of 0.53, but
+///   that set sat at its noise floor, above.)
+const REFINE: &str = "1";
 
 fn chufa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_chufa"))
@@ -62,12 +65,12 @@ fn json(args: &[&str], d: &Path) -> Value {
     serde_json::from_slice(&run(args, d)).unwrap()
 }
 
-/// Direct shear at four normal stresses: peak, residual and loaded sample height.
-fn shear_template(d: &Path) -> &'static str {
+/// Direct shear at four normal stresses (kPa): peak, residual and loaded sample height.
+fn shear_template(d: &Path, stresses: [u32; 4]) -> String {
     let mut s = String::from(
         "rig,variety,spheres,normal_stress_kpa,shear_displacement_mm,max_rolling_creep,sample_mass_g,quantity,mean,sd,n\n",
     );
-    for sigma in [25, 50, 100, 200] {
+    for sigma in stresses {
         for q in [
             "max_shear_stress_kpa",
             "residual_shear_stress_kpa",
@@ -78,8 +81,9 @@ fn shear_template(d: &Path) -> &'static str {
             ));
         }
     }
-    std::fs::write(d.join("shear.csv"), s).unwrap();
-    "shear.csv"
+    let name = format!("shear_{}.csv", stresses[0]);
+    std::fs::write(d.join(&name), s).unwrap();
+    name
 }
 
 /// A small pile (60 mm box) and bulk density (50 mm box): angle of repose and bulk density.
@@ -211,25 +215,29 @@ fn hidden(d: &Path, h: &Hidden<'_>) -> Value {
 fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let d = dir();
-    let t = shear_template(&d);
-    // Adhesion (constant pull-off, 400 J/m², a pull-off of 5.6 N between two mean seeds): the
-    // poured sample stays loose at low stress (25.4 against 21.5 mm at 25 kPa) and gains
-    // strength at 25–100 kPa; raising the friction steepens the whole locus instead, and
-    // linear cohesion (∝ overlap) acts mostly at high stress. Eight measured replicates: with
-    // four, the 2 % instrument noise pulls the fit to 230 ± 92 J/m² (measured), since the
-    // loaded height that tells adhesion apart moves by only 4 mm at 25 kPa; with eight it is
-    // 455 ± 122 and the RMSE falls from 1.23 to 0.61 sd (a ratio of 0.49: at the limit, and by
-    // construction: the noise of 8 measured and 4 model seeds alone leaves 0.600 sd after a
-    // perfect fit, docs/diagnose.md. Any change to the shear rig or the search re-draws it.)
+    // Low stresses, 10–100 kPa, because that is where adhesion acts. Adhesion here is a
+    // constant pull-off of 400 J/m², 5.6 N between two mean seeds.
+    // - The poured sample stays loose: loaded, 26.5 against 22.1 mm at 10 kPa (4.9 measured
+    //   sd), 25.1 against 21.5 at 25 kPa; under 200 kPa only 0.7 mm (0.8 sd) remained, so that
+    //   stress added noise and no signal.
+    // - Raising the friction steepens the whole locus and cannot loosen the bed; linear
+    //   cohesion (∝ overlap) acts mostly at high stress.
+    // Eight measured replicates. After a perfect fit a row still misses by the noise of both
+    // means, √(1/n + (sd_p/sd_m)²/k) measured sds: 0.588 over these rows (n = 8, k = 4). The
+    // base misses by 1.942, so the true adhesion is expected at a ratio of 0.30, against the
+    // issue's 0.5. (At 25–200 kPa it was 0.600 against 1.232, 0.49: a coin flip.)
+    // Measured (docs/diagnose.md): 396.8 ± 166.7 J/m², RMSE 1.942 -> 0.388; other data seeds
+    // (2001–2008, noise seed 2): 500.8 ± 119.4, 2.852 -> 1.030.
+    let t = shear_template(&d, [10, 25, 50, 100]);
     let g = hidden(
         &d,
         &Hidden {
-            template: t,
+            template: &t,
             truth: "spheres = 1\n[parameters]\n\"seed_seed.adhesion_j_m2\" = 400\n",
             base: "spheres = 1\nreplicates = 4\n",
             effects: "adhesion,cohesion",
             data_replicates: "8",
-            refine: "3",
+            refine: REFINE,
             effect: "adhesion",
             key: "seed_seed.adhesion_j_m2",
             value: 400.0,
@@ -260,7 +268,7 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             base: "spheres = 1\nreplicates = 3\n[parameters]\n\"seed_seed.rolling_friction\" = 0\n\"seed_box.rolling_friction\" = 0\n",
             effects: "rolling_resistance,adhesion",
             data_replicates: "4",
-            refine: HEAP_REFINE,
+            refine: REFINE,
             effect: "rolling_resistance",
             key: "seed_seed.rolling_friction",
             value: 0.04,
@@ -277,7 +285,7 @@ fn hidden_rolling_resistance_in_pile_and_bulk_density_is_found_and_recovered() {
             "--effects",
             "rolling_resistance,adhesion",
             "--refine",
-            HEAP_REFINE,
+            REFINE,
             "--out",
             "improve",
             "--apply",
@@ -335,7 +343,7 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
             "--effects",
             "adhesion",
             "--refine",
-            HEAP_REFINE,
+            REFINE,
             "--json",
             "--apply",
             "retuned.toml",
@@ -369,10 +377,15 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
 fn a_decoy_made_by_the_base_model_gives_the_verdict_none() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let d = dir();
-    let t = shear_template(&d);
+    // 25–200 kPa: at 10 kPa the peaks of the diagnosis seeds 1–4 happen to read 6.37 ± 0.65 kPa
+    // against 4.33 ± 1.12 of the data's and 5.83 ± 1.60 of eight others, a four-seed sd three
+    // times too small. There the base disagrees with its own data (χ² 28.3 > 21.0), and the
+    // verdict is still `none`, but only after a search of 20 points (434 s; docs/diagnose.md).
+    // At 25–200 kPa the data agree, and the decoy tests what it should: no search at all.
+    let t = shear_template(&d, [25, 50, 100, 200]);
     std::fs::write(d.join("plain.toml"), "spheres = 1\nreplicates = 4\n").unwrap();
     // The base model's own data, from other seeds and with 2 % instrument noise on top.
-    synth(&d, t, "plain.toml", "4", "decoy.csv");
+    synth(&d, &t, "plain.toml", "4", "decoy.csv");
     let diagnose = [
         "diagnose",
         "decoy.csv",
