@@ -378,8 +378,8 @@ fn a_decoy_made_by_the_base_model_gives_the_verdict_none() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let d = dir();
     // 25–200 kPa: at 10 kPa the peaks of the diagnosis seeds 1–4 happen to read 6.37 ± 0.65 kPa
-    // against 4.33 ± 1.12 of the data's and 5.83 ± 1.60 of eight others, a four-seed sd three
-    // times too small. There the base disagrees with its own data (χ² 28.3 > 21.0), and the
+    // against 4.33 ± 1.12 of the data's and 5.83 ± 1.60 of eight others, a four-seed sd 40 % of
+    // the population's. There the base disagrees with its own data (χ² 28.3 > 21.0), and the
     // verdict is still `none`, but only after a search of 20 points (434 s; docs/diagnose.md).
     // At 25–200 kPa the data agree, and the decoy tests what it should: no search at all.
     let t = shear_template(&d, [25, 50, 100, 200]);
