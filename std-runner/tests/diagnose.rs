@@ -228,6 +228,10 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     // issue's 0.5. (At 25–200 kPa it was 0.600 against 1.232, 0.49: a coin flip.)
     // Measured (docs/diagnose.md): 396.8 ± 166.7 J/m², RMSE 1.942 -> 0.388; other data seeds
     // (2001–2008, noise seed 2): 500.8 ± 119.4, 2.852 -> 1.030.
+    // Adhesion is offered against re-tuning only. Linear cohesion, offered too on these data
+    // by hand, removes 45.2 % of χ² (82.5 against adhesion's 5.35) after 7 points, about
+    // 200 s of this CI's 22 minutes; the candidates are fitted independently, so the fit
+    // and the RMSEs are the same to the last digit without it. The decoy still offers both.
     let t = shear_template(&d, [10, 25, 50, 100]);
     let g = hidden(
         &d,
@@ -235,7 +239,7 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
             template: &t,
             truth: "spheres = 1\n[parameters]\n\"seed_seed.adhesion_j_m2\" = 400\n",
             base: "spheres = 1\nreplicates = 4\n",
-            effects: "adhesion,cohesion",
+            effects: "adhesion",
             data_replicates: "8",
             refine: REFINE,
             effect: "adhesion",
