@@ -2,6 +2,9 @@
 //! simulated (replicates with different seeds, cached in a campaign store), and each row gets
 //! the measured and predicted mean ± sd, a z-score combining both uncertainties and whether it
 //! fails (|z| > 2); totals are the RMSE in units of each row's sd and χ² per degree of freedom.
+//! Each row also carries z's Welch–Satterthwaite degrees of freedom and its two-sided p under
+//! Student's t ([`welch_dof`]): the sds are estimates from a few seeds, so z's tails are
+//! heavier than a normal's, and |z| > 2 alone overstates how rare a miss is.
 //!
 //! Measurements are a CSV a person keeps in a spreadsheet: columns `rig`, `variety`, `spheres`
 //! (optional), any rig parameter as a condition column, `quantity` (an output key of the rig),
@@ -597,6 +600,10 @@ pub struct Row {
     pub z: f64,
     /// |z| > 2.
     pub fails: bool,
+    /// Welch–Satterthwaite degrees of freedom of z (`null`: both sds exact, z normal).
+    pub dof: Option<f64>,
+    /// Two-sided p of z under Student's t with `dof` (normal when `dof` is null).
+    pub p_value: f64,
 }
 
 /// The whole comparison.
@@ -642,12 +649,50 @@ pub fn z_score(m: &Measurement, p: &Prediction) -> f64 {
     (p.mean - m.mean) / (m.sd * m.sd / m.n + p.sd * p.sd / p.k as f64).sqrt()
 }
 
+/// Welch–Satterthwaite degrees of freedom of [`z_score`]'s denominator, `None` when neither
+/// side's sd was estimated from more than one value (`n` = 1, or one replicate): then z is
+/// taken as normal. With four replicates a side z has about 5 to 6 degrees of freedom, so
+/// |z| > 2 happens about one time in ten when the model is right, not one in twenty; `fails`
+/// keeps the |z| > 2 the measurements' users script against, and `p_value` says how rare.
+pub fn welch_dof(m: &Measurement, p: &Prediction) -> Option<f64> {
+    let a = m.sd * m.sd / m.n;
+    let b = if p.k > 0 {
+        p.sd * p.sd / p.k as f64
+    } else {
+        0.0
+    };
+    let term = |v: f64, count: f64| {
+        if count > 1.0 {
+            v * v / (count - 1.0)
+        } else {
+            0.0
+        }
+    };
+    let den = term(a, m.n) + term(b, p.k as f64);
+    let dof = (a + b).powi(2) / den;
+    (den > 0.0 && dof.is_finite()).then_some(dof)
+}
+
+/// Two-sided p of `z` under Student's t with `dof` degrees of freedom (normal for `None`).
+pub fn two_sided_p(z: f64, dof: Option<f64>) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+    if !z.is_finite() {
+        return f64::NAN;
+    }
+    let tail = match dof.and_then(|v| StudentsT::new(0.0, 1.0, v).ok()) {
+        Some(t) => t.cdf(-z.abs()),
+        None => Normal::standard().cdf(-z.abs()),
+    };
+    2.0 * tail
+}
+
 /// Rows and totals from predictions already made.
 pub fn comparison(meas: &[Measurement], preds: &[Prediction]) -> Comparison {
     let mut rows = Vec::new();
     for (m, p) in meas.iter().zip(preds) {
         let (mean, sd) = (p.mean, p.sd);
         let z = z_score(m, p);
+        let dof = welch_dof(m, p);
         rows.push(Row {
             rig: m.rig.clone(),
             variety: m.variety.clone(),
@@ -657,6 +702,8 @@ pub fn comparison(meas: &[Measurement], preds: &[Prediction]) -> Comparison {
             predicted: json!({"mean": mean, "sd": sd, "replicates": p.k}),
             z,
             fails: z.is_nan() || z.abs() > 2.0,
+            dof,
+            p_value: two_sided_p(z, dof),
         });
     }
     // Totals over the rows that have predictions; rows whose every replicate failed are
@@ -847,6 +894,19 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         c.failures,
         c.rows.len()
     );
+    let weak = c
+        .rows
+        .iter()
+        .filter(|r| r.fails && r.p_value >= 0.05)
+        .count();
+    if weak > 0 {
+        let _ = writeln!(
+            s,
+            "{weak} of the {} failing rows {} p >= 0.05 under Student's t with z's Welch degrees of freedom (`p_value` in --json): with few seeds a side |z| > 2 is commoner than one time in twenty",
+            c.failures,
+            if weak == 1 { "has" } else { "have" }
+        );
+    }
     crate::out!("{s}");
     Ok(code)
 }
@@ -854,6 +914,41 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
+    /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
+    /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
+    #[test]
+    fn z_has_welch_degrees_of_freedom_and_a_t_p_value() {
+        let m = |sd: f64, n: f64| Measurement {
+            line: 2,
+            rig: "pile".into(),
+            variety: "jinong1".into(),
+            spheres: None,
+            conditions: BTreeMap::new(),
+            quantity: "angle_of_repose_deg".into(),
+            mean: 30.0,
+            sd,
+            n,
+        };
+        let p = |sd: f64, k: usize| Prediction { mean: 31.0, sd, k };
+        let dof = welch_dof(&m(1.0, 8.0), &p(1.0, 4)).unwrap();
+        assert!((dof - 6.0968).abs() < 1e-4, "{dof}");
+        // One measurement with its stated sd and an exact prediction: nothing estimated.
+        assert_eq!(welch_dof(&m(1.0, 1.0), &p(0.0, 4)), None);
+        assert_eq!(welch_dof(&m(1.0, 1.0), &p(1.0, 1)), None);
+        // Only the prediction's sd estimated: its k − 1 degrees of freedom.
+        let only = welch_dof(&m(0.0, 1.0), &p(1.0, 4)).unwrap();
+        assert!((only - 3.0).abs() < 1e-12, "{only}");
+        assert!((two_sided_p(2.5706, Some(5.0)) - 0.05).abs() < 2e-5);
+        assert!((two_sided_p(-1.95996, None) - 0.05).abs() < 2e-6);
+        assert!(two_sided_p(f64::NAN, None).is_nan());
+        // z = 2.5 is a one-in-80 event for a normal (p 0.0124), but with four seeds a side
+        // (6.1 dof) one in 22 (t tables: 0.0465 at 6 dof, 0.0449 at 6.2 by interpolation).
+        assert!((two_sided_p(2.5, None) - 0.012419).abs() < 1e-5);
+        let pt = two_sided_p(2.5, Some(dof));
+        assert!(pt > 0.044 && pt < 0.047, "{pt}");
+    }
 
     fn model(text: &str) -> Result<Model, String> {
         let m: Model = toml::from_str(text).map_err(|e| e.to_string())?;

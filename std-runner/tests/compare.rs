@@ -53,6 +53,10 @@ fn compare_finds_the_row_the_model_misses() {
     assert_eq!(rows[0]["fails"], false, "{}", rows[0]);
     assert_eq!(rows[1]["fails"], true, "{}", rows[1]);
     assert!(rows[1]["z"].as_f64().unwrap() < -10.0);
+    // Two replicates a side: the far miss is still far under Welch's t, and p is a probability.
+    let p = rows[1]["p_value"].as_f64().unwrap();
+    assert!((0.0..0.05).contains(&p), "{}", rows[1]);
+    assert!(rows[1]["dof"].as_f64().unwrap() >= 1.0, "{}", rows[1]);
     for k in ["rmse", "chi2_per_dof"] {
         assert!(j[k].as_f64().unwrap() > 1.0, "{k}");
     }
