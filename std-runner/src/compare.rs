@@ -912,25 +912,30 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
-    /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
-    /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
-    #[test]
-    fn z_has_welch_degrees_of_freedom_and_a_t_p_value() {
-        let m = |sd: f64, n: f64| Measurement {
+    /// A measured row of a pile's angle (the rig and quantity do not matter here).
+    pub(crate) fn row(mean: f64, sd: f64, n: f64) -> Measurement {
+        Measurement {
             line: 2,
             rig: "pile".into(),
             variety: "jinong1".into(),
             spheres: None,
             conditions: BTreeMap::new(),
             quantity: "angle_of_repose_deg".into(),
-            mean: 30.0,
+            mean,
             sd,
             n,
-        };
+        }
+    }
+
+    /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
+    /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
+    /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
+    #[test]
+    fn z_has_welch_degrees_of_freedom_and_a_t_p_value() {
+        let m = |sd: f64, n: f64| row(30.0, sd, n);
         let p = |sd: f64, k: usize| Prediction { mean: 31.0, sd, k };
         let dof = welch_dof(&m(1.0, 8.0), &p(1.0, 4)).unwrap();
         assert!((dof - 6.0968).abs() < 1e-4, "{dof}");

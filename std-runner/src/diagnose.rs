@@ -1697,20 +1697,7 @@ fn with_instrument_noise(mean: f64, sd: f64, k: usize, pct: f64, z: f64) -> (f64
 mod tests {
     use super::*;
 
-    /// A measured row of a pile's angle (the rig and quantity do not matter here).
-    fn row(mean: f64, sd: f64, n: f64) -> Measurement {
-        Measurement {
-            line: 2,
-            rig: "pile".into(),
-            variety: "jinong1".into(),
-            spheres: None,
-            conditions: BTreeMap::new(),
-            quantity: "angle_of_repose_deg".into(),
-            mean,
-            sd,
-            n,
-        }
-    }
+    use crate::compare::tests::row;
 
     /// The verdict names the best significant effect and, as rivals, the significant effects
     /// within χ²₀.₉₅(1) = 3.84 of it (the hidden EPSD rolling resistance of docs/diagnose.md:
