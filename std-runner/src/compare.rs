@@ -14,6 +14,7 @@
 use crate::doe_cli::{CaseSpec, closest_and_valid, rig_info, run_cases};
 use crate::validate::{Series, xy_svg};
 use serde_json::{Value, json};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -646,7 +647,19 @@ pub fn z_score(m: &Measurement, p: &Prediction) -> f64 {
     if p.k == 0 {
         return f64::NAN;
     }
-    (p.mean - m.mean) / (m.sd * m.sd / m.n + p.sd * p.sd / p.k as f64).sqrt()
+    let (a, b) = variance_terms(m, p);
+    (p.mean - m.mean) / (a + b).sqrt()
+}
+
+/// The squared standard errors of the measured and the predicted mean, sd²/n and sd²/k (0 for
+/// a prediction of no replicates): the two terms of z's denominator.
+fn variance_terms(m: &Measurement, p: &Prediction) -> (f64, f64) {
+    let b = if p.k > 0 {
+        p.sd * p.sd / p.k as f64
+    } else {
+        0.0
+    };
+    (m.sd * m.sd / m.n, b)
 }
 
 /// Welch–Satterthwaite degrees of freedom of [`z_score`]'s denominator, `None` when neither
@@ -655,12 +668,7 @@ pub fn z_score(m: &Measurement, p: &Prediction) -> f64 {
 /// |z| > 2 happens about one time in ten when the model is right, not one in twenty; `fails`
 /// keeps the |z| > 2 the measurements' users script against, and `p_value` says how rare.
 pub fn welch_dof(m: &Measurement, p: &Prediction) -> Option<f64> {
-    let a = m.sd * m.sd / m.n;
-    let b = if p.k > 0 {
-        p.sd * p.sd / p.k as f64
-    } else {
-        0.0
-    };
+    let (a, b) = variance_terms(m, p);
     let term = |v: f64, count: f64| {
         if count > 1.0 {
             v * v / (count - 1.0)
@@ -675,7 +683,6 @@ pub fn welch_dof(m: &Measurement, p: &Prediction) -> Option<f64> {
 
 /// Two-sided p of `z` under Student's t with `dof` degrees of freedom (normal for `None`).
 pub fn two_sided_p(z: f64, dof: Option<f64>) -> f64 {
-    use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
     if !z.is_finite() {
         return f64::NAN;
     }
