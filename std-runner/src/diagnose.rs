@@ -8,7 +8,8 @@
 //!    difference; every point runs the same seeds, so packing noise cancels from the difference
 //!    — common random numbers);
 //! 2. a bounded weighted least-squares step on that linear response;
-//! 3. a line search along the step, by simulation: the first point at the full step, then up
+//! 3. a line search along the step, by simulation: the first point at the full step (not
+//!    simulated again when a one-parameter probe lies within 5 % of it), then up
 //!    to `refine` points where the piecewise-linear interpolation of the simulated rows puts the
 //!    χ² minimum (responses that saturate, such as a pile's angle against rolling friction, are
 //!    far from linear); a first point worse than the base is followed back towards the base
@@ -715,10 +716,7 @@ fn next_t(
     let k =
         (0..usable.len()).min_by(|&a, &b| sims[usable[a].1].2.total_cmp(&sims[usable[b].1].2))?;
     let tb = usable[k].0;
-    let fresh = |t: f64| {
-        let tol = 0.05 * t.abs().max(0.05);
-        (!line.iter().any(|&(u, _)| (u - t).abs() < tol)).then_some(t)
-    };
+    let fresh = |t: f64| (!simulated_near(line, t)).then_some(t);
     if k + 1 == usable.len() {
         return if tb < t_max {
             fresh((2.0 * tb).min(t_max))
@@ -751,6 +749,48 @@ fn next_t(
         };
         fresh(t)
     })
+}
+
+/// Whether a point of `line` lies within 5 % of `t` (of 0.05 near the base): simulating `t`
+/// would repeat it.
+fn simulated_near(line: &[(f64, usize)], t: f64) -> bool {
+    let tol = 0.05 * t.abs().max(0.05);
+    line.iter().any(|&(u, _)| (u - t).abs() < tol)
+}
+
+/// The line search of a fit along `b + t d` from the points of `line` (t, index in `sims`):
+/// the full step first, then up to `refine` points from [`next_t`]. A step that a point of
+/// `line` already stands within 5 % of is not simulated again: a one-parameter candidate's
+/// probe lies on the line, and a least-squares step that lands on it (adhesion 300 → 301.5
+/// J/m² on the adhesion set) would only repeat its packings. `simulate` runs a parameter point.
+#[allow(clippy::too_many_arguments)]
+fn line_search(
+    ctx: &mut Ctx<'_>,
+    sims: &mut Vec<Sim>,
+    line: &mut Vec<(f64, usize)>,
+    (b, d): (&[f64], &[f64]),
+    params: &[Param],
+    (t_max, lin_gain): (f64, f64),
+    refine: usize,
+    mut simulate: impl FnMut(&mut Ctx<'_>, &[f64]) -> Result<Vec<Prediction>, String>,
+) -> Result<(), String> {
+    line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut next = Some(1.0f64.min(t_max));
+    for _ in 0..=refine {
+        let Some(t) = next else { break };
+        if !simulated_near(line, t) {
+            let x: Vec<f64> = (0..b.len())
+                .map(|k| (b[k] + t * d[k]).clamp(params[k].lo, params[k].hi))
+                .collect();
+            let pr = simulate(ctx, &x)?;
+            let c = ctx.chi2(&pr);
+            sims.push((x, pr, c));
+            line.push((t, sims.len() - 1));
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        next = next_t(sims, line, ctx, t_max, lin_gain);
+    }
+    Ok(())
 }
 
 fn crit(dof: usize) -> f64 {
@@ -841,19 +881,16 @@ fn fit(
             0.0
         };
         let lin_gain = lin(0.0) - lin(t_lin);
-        let mut next = Some(1.0f64.min(t_max));
-        for _ in 0..=refine {
-            let Some(t) = next else { break };
-            let x: Vec<f64> = (0..b.len())
-                .map(|k| (b[k] + t * d[k]).clamp(params[k].lo, params[k].hi))
-                .collect();
-            let pr = ctx.predict(&model_at(base_model, params, &x))?;
-            let c = ctx.chi2(&pr);
-            sims.push((x, pr, c));
-            line.push((t, sims.len() - 1));
-            line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            next = next_t(&sims, &line, ctx, t_max, lin_gain);
-        }
+        line_search(
+            ctx,
+            &mut sims,
+            &mut line,
+            (&b, &d),
+            params,
+            (t_max, lin_gain),
+            refine,
+            |c, x| c.predict(&model_at(base_model, params, x)),
+        )?;
     }
     let mut bi = (0..sims.len())
         .min_by(|&a, &b| sims[a].2.total_cmp(&sims[b].2))
@@ -1805,6 +1842,67 @@ mod tests {
         let line = [(0.0, 0), (1.0, 1)];
         assert_eq!(next_t(&sims, &line, &ctx, 4.0, 0.9 * noise), None);
         assert_eq!(next_t(&sims, &line, &ctx, 4.0, 1.1 * noise), Some(0.5));
+    }
+
+    /// A least-squares step that lands on the probe: the probe stands in for it. One row
+    /// measured at 0 ± 1 and predicted without noise by y = 3 − 3x, base 0 and probe 1; a
+    /// step d = 1.005 puts the probe at t = 0.995, within 5 % of the full step. The probe is
+    /// the line's best point and its far end, so the search doubles t: with `refine` 1 the one
+    /// point simulated is x = 2 (t = 1.99). Simulating the step as well would spend both
+    /// points near the probe: 1.005, then 0.5, the middle of the wider gap beside it.
+    #[test]
+    fn a_step_onto_the_probe_reuses_the_probe() {
+        let meas = [row(0.0, 1.0, 1.0)];
+        let mut ctx = offline(&meas, vec![1.0]);
+        let at = |x: f64| {
+            vec![Prediction {
+                mean: 3.0 - 3.0 * x,
+                sd: 0.0,
+                k: 4,
+            }]
+        };
+        let p = Param {
+            label: "k".into(),
+            variety: String::new(),
+            keys: vec!["k".into()],
+            lo: 0.0,
+            hi: 10.0,
+            base: 0.0,
+        };
+        let point = |ctx: &Ctx<'_>, x: f64| -> Sim {
+            let pr = at(x);
+            let c = ctx.chi2(&pr);
+            (vec![x], pr, c)
+        };
+        let d = 1.005;
+        let search = |ctx: &mut Ctx<'_>, probe: f64| {
+            let mut sims = vec![point(ctx, 0.0), point(ctx, probe)];
+            let mut line = vec![(0.0, 0), (probe / d, 1)];
+            let mut asked = Vec::new();
+            line_search(
+                ctx,
+                &mut sims,
+                &mut line,
+                (&[0.0], &[d]),
+                core::slice::from_ref(&p),
+                (4.0, 9.0),
+                1,
+                |_, x| {
+                    asked.push(x[0]);
+                    Ok(at(x[0]))
+                },
+            )
+            .unwrap();
+            (asked, line.len())
+        };
+        let (asked, points) = search(&mut ctx, 1.0);
+        assert_eq!(asked.len(), 1, "{asked:?}");
+        assert!((asked[0] - 2.0).abs() < 1e-12, "{asked:?}");
+        assert_eq!(points, 3);
+        // A probe 10 % short of the step does not stand in: the step is simulated first.
+        let (asked, points) = search(&mut ctx, 0.9);
+        assert!((asked[0] - d).abs() < 1e-12, "{asked:?}");
+        assert_eq!((asked.len(), points), (2, 4), "{asked:?}");
     }
 
     /// Points clustered on one side of the minimum: the surrogate is spanned around its own

@@ -31,8 +31,9 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 /// - re-tuning (two parameters): still recovers μr within its interval, 0.031 ± 0.028 for
 ///   0.02, RMSE 3.45 -> 0.92, 127 s against 246 s;
 /// - adhesion at 10–100 kPa: 396.8 ± 166.7 against 434.2 ± 174.9, RMSE 1.942 -> 0.388 against
-///   -> 0.367, 19 points against 22. (At 25–200 kPa one line point left a ratio of 0.53, but
-///   that set sat at its noise floor, above.)
+///   -> 0.367, 19 points against 22 (with cohesion offered, and before the probe stood in for a
+///   step that lands on it: now 420.0 ± 202.5, RMSE -> 0.589, 9 points). (At 25–200 kPa one
+///   line point left a ratio of 0.53, but that set sat at its noise floor, above.)
 const REFINE: &str = "1";
 
 fn chufa() -> Command {
@@ -226,12 +227,12 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     // means, √(1/n + (sd_p/sd_m)²/k) measured sds: 0.588 over these rows (n = 8, k = 4). The
     // base misses by 1.942, so the true adhesion is expected at a ratio of 0.30, against the
     // issue's 0.5. (At 25–200 kPa it was 0.600 against 1.232, 0.49: a coin flip.)
-    // Measured (docs/diagnose.md): 396.8 ± 166.7 J/m², RMSE 1.942 -> 0.388; other data seeds
-    // (2001–2008, noise seed 2): 500.8 ± 119.4, 2.852 -> 1.030.
+    // Measured (docs/diagnose.md): 420.0 ± 202.5 J/m², RMSE 1.942 -> 0.589 (9 points); other
+    // data seeds (2001–2008, noise seed 2): 500.8 ± 119.4, 2.852 -> 1.030.
     // Adhesion is offered against re-tuning only. Linear cohesion, offered too on these data
-    // by hand, removes 45.2 % of χ² (82.5 against adhesion's 5.35) after 7 points, about
-    // 200 s of this CI's 22 minutes; the candidates are fitted independently, so the fit
-    // and the RMSEs are the same to the last digit without it. The decoy still offers both.
+    // by hand, removes 45.2 % of χ² (82.5, against adhesion's 5.35 before the probe stood in
+    // for the step, 10.06 now) after 7 points, about 200 s of CI; the candidates are fitted
+    // independently, so the fit and the RMSEs do not depend on it. The decoy still offers both.
     let t = shear_template(&d, [10, 25, 50, 100]);
     let g = hidden(
         &d,
