@@ -690,12 +690,14 @@ fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 .step_by(2)
                 .filter_map(|r| output(r, "bulk_density_kg_m3"))
                 .collect();
-            let (a, asd) = mean_sd(&angles);
-            let (d, dsd) = mean_sd(&dens);
+            // A run that stopped (a pour short of the rim: Jinong 2's 9-sphere pile at the
+            // 0.8 fill) has no outputs; the cell says how many seeds gave one, not NaN.
             let _ = writeln!(
                 md,
-                "| {} | {n} | {a:.1} ± {asd:.1} | {d:.0} ± {dsd:.0} |",
-                v.name()
+                "| {} | {n} | {} | {} |",
+                v.name(),
+                mean_sd_text(&angles, c.a.seeds, 1),
+                mean_sd_text(&dens, c.a.seeds, 0)
             );
         }
     }
@@ -944,6 +946,15 @@ mod tests {
             assert!(text.contains(part), "{part:?} not in {text}");
         }
         assert!(scatter_paragraph(&path[..4], scatter).is_none());
+    }
+
+    /// A table cell says how many seeds gave a value: a pour short of the rim gives none, and
+    /// a mean of two is marked as such (sd of 1 and 3: √2).
+    #[test]
+    fn a_cell_of_failed_runs_counts_them_instead_of_reading_nan() {
+        assert_eq!(mean_sd_text(&[], 3, 1), "none (0 of 3 seeds)");
+        assert_eq!(mean_sd_text(&[1.0, 3.0], 3, 1), "2.0 ± 1.4 (2 of 3 seeds)");
+        assert_eq!(mean_sd_text(&[1.0, 3.0, 5.0], 3, 0), "3 ± 2");
     }
 
     #[test]
