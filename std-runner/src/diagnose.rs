@@ -1774,6 +1774,27 @@ mod tests {
         assert!(!reason.contains("apart"), "{reason}");
     }
 
+    /// A one-row prediction without noise (four seeds).
+    fn exact(mean: f64) -> Vec<Prediction> {
+        vec![Prediction {
+            mean,
+            sd: 0.0,
+            k: 4,
+        }]
+    }
+
+    /// A parameter `k` for all varieties.
+    fn param_k(lo: f64, hi: f64, base: f64) -> Param {
+        Param {
+            label: "k".into(),
+            variety: String::new(),
+            keys: vec!["k".into()],
+            lo,
+            hi,
+            base,
+        }
+    }
+
     /// A context for `meas` that simulates nothing.
     fn offline(meas: &[Measurement], w: Vec<f64>) -> Ctx<'_> {
         Ctx {
@@ -1854,21 +1875,8 @@ mod tests {
     fn a_step_onto_the_probe_reuses_the_probe() {
         let meas = [row(0.0, 1.0, 1.0)];
         let mut ctx = offline(&meas, vec![1.0]);
-        let at = |x: f64| {
-            vec![Prediction {
-                mean: 3.0 - 3.0 * x,
-                sd: 0.0,
-                k: 4,
-            }]
-        };
-        let p = Param {
-            label: "k".into(),
-            variety: String::new(),
-            keys: vec!["k".into()],
-            lo: 0.0,
-            hi: 10.0,
-            base: 0.0,
-        };
+        let at = |x: f64| exact(3.0 - 3.0 * x);
+        let p = param_k(0.0, 10.0, 0.0);
         let point = |ctx: &Ctx<'_>, x: f64| -> Sim {
             let pr = at(x);
             let c = ctx.chi2(&pr);
@@ -1917,21 +1925,8 @@ mod tests {
         let meas = [row(0.0, 1.0, 1.0)];
         let mut ctx = offline(&meas, vec![1.0]);
         let y = |x: f64| 3.0 * ((-(x - 0.34) / 0.1).exp() - (-4.6f64).exp());
-        let at = |x: f64| {
-            vec![Prediction {
-                mean: y(x),
-                sd: 0.0,
-                k: 4,
-            }]
-        };
-        let p = Param {
-            label: "k".into(),
-            variety: String::new(),
-            keys: vec!["k".into()],
-            lo: 0.0,
-            hi: 1.5,
-            base: 0.34,
-        };
+        let at = |x: f64| exact(y(x));
+        let p = param_k(0.0, 1.5, 0.34);
         let cluster = [0.34, 0.442, 0.46, 0.391, 0.4165, 0.429];
         let clustered = |ctx: &Ctx<'_>| -> Vec<Sim> {
             cluster
