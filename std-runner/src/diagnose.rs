@@ -762,27 +762,23 @@ fn simulated_near(line: &[(f64, usize)], t: f64) -> bool {
 /// the full step first, then up to `refine` points from [`next_t`]. A step that a point of
 /// `line` already stands within 5 % of is not simulated again: a one-parameter candidate's
 /// probe lies on the line, and a least-squares step that lands on it (adhesion 300 → 301.5
-/// J/m² on the adhesion set) would only repeat its packings. `simulate` runs a parameter point.
-#[allow(clippy::too_many_arguments)]
+/// J/m² on the adhesion set) would only repeat its packings. `simulate` runs the point at `t`
+/// and returns its parameter values with the predictions.
 fn line_search(
     ctx: &mut Ctx<'_>,
     sims: &mut Vec<Sim>,
     line: &mut Vec<(f64, usize)>,
-    (b, d): (&[f64], &[f64]),
-    params: &[Param],
-    (t_max, lin_gain): (f64, f64),
+    t_max: f64,
+    lin_gain: f64,
     refine: usize,
-    mut simulate: impl FnMut(&mut Ctx<'_>, &[f64]) -> Result<Vec<Prediction>, String>,
+    mut simulate: impl FnMut(&mut Ctx<'_>, f64) -> Result<(Vec<f64>, Vec<Prediction>), String>,
 ) -> Result<(), String> {
     line.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut next = Some(1.0f64.min(t_max));
     for _ in 0..=refine {
         let Some(t) = next else { break };
         if !simulated_near(line, t) {
-            let x: Vec<f64> = (0..b.len())
-                .map(|k| (b[k] + t * d[k]).clamp(params[k].lo, params[k].hi))
-                .collect();
-            let pr = simulate(ctx, &x)?;
+            let (x, pr) = simulate(ctx, t)?;
             let c = ctx.chi2(&pr);
             sims.push((x, pr, c));
             line.push((t, sims.len() - 1));
@@ -885,11 +881,16 @@ fn fit(
             ctx,
             &mut sims,
             &mut line,
-            (&b, &d),
-            params,
-            (t_max, lin_gain),
+            t_max,
+            lin_gain,
             refine,
-            |c, x| c.predict(&model_at(base_model, params, x)),
+            |c, t| {
+                let x: Vec<f64> = (0..b.len())
+                    .map(|k| (b[k] + t * d[k]).clamp(params[k].lo, params[k].hi))
+                    .collect();
+                let pr = c.predict(&model_at(base_model, params, &x))?;
+                Ok((x, pr))
+            },
         )?;
     }
     let mut bi = (0..sims.len())
@@ -1887,19 +1888,11 @@ mod tests {
             let mut sims = vec![point(ctx, 0.0), point(ctx, probe)];
             let mut line = vec![(0.0, 0), (probe / d, 1)];
             let mut asked = Vec::new();
-            line_search(
-                ctx,
-                &mut sims,
-                &mut line,
-                (&[0.0], &[d]),
-                core::slice::from_ref(&p),
-                (4.0, 9.0),
-                1,
-                |_, x| {
-                    asked.push(x[0]);
-                    Ok(at(x[0]))
-                },
-            )
+            line_search(ctx, &mut sims, &mut line, 4.0, 9.0, 1, |_, t| {
+                let x = (p.base + t * d).clamp(p.lo, p.hi);
+                asked.push(x);
+                Ok((vec![x], at(x)))
+            })
             .unwrap();
             (asked, line.len())
         };
