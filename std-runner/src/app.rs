@@ -770,7 +770,16 @@ const DIRECT_SHEAR_DT: Spec = Spec {
 /// heap forms and the scraper strikes it off. Lower friction packs denser; a run that then
 /// stops short says to raise it.
 const OPEN_BOX_FILL: f64 = 0.8;
-const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing at its calibrated parameters, so a heap forms and the scraper strikes it off; a pour short of the rim stops the run)";
+const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing at its calibrated parameters bar Jinong 2's flat seeds, so a heap forms and the scraper strikes it off; a bed short of the rim is topped up, see max_top_ups)";
+
+/// The top-ups of the open boxes.
+const MAX_TOP_UPS: Spec = Spec {
+    key: "max_top_ups",
+    unit: "1",
+    default: "3",
+    kind: number(0.0, false, 10.0, false),
+    doc: "further batches poured onto a settled bed short of the rim (each sized for the shortfall plus two seed diameters, at most half the first pour in all); a bed still short stops the run",
+};
 
 /// The piling test's own parameters.
 const PILE_OWN: &[Spec] = &[
@@ -788,6 +797,7 @@ const PILE_OWN: &[Spec] = &[
         kind: number(0.0, true, 2.0, false),
         doc: OPEN_BOX_FILL_DOC,
     },
+    MAX_TOP_UPS,
     SCRAPER_SPEED,
     Spec {
         key: "baffle_speed_m_s",
@@ -822,6 +832,7 @@ const BULK_OWN: &[Spec] = &[
         kind: number(0.0, true, 2.0, false),
         doc: OPEN_BOX_FILL_DOC,
     },
+    MAX_TOP_UPS,
     SCRAPER_SPEED,
     BULK_DT,
 ];
@@ -1587,7 +1598,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
             };
             let fill = n("fill_solid_fraction").unwrap_or(OPEN_BOX_FILL);
             let mass = fill * variety.density_kg_m3() * size.x * size.y * size.z;
-            let b = chufa_rigs::OpenBox::new(
+            let mut b = chufa_rigs::OpenBox::new(
                 mats,
                 box_mat,
                 pour,
@@ -1597,6 +1608,8 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
                 1e-5,
             )
             .map_err(bad)?;
+            b.max_top_ups =
+                n("max_top_ups").map_or(chufa_rigs::bulk::TOP_UPS, |x| x.round() as u32);
             if pile {
                 let p =
                     chufa_rigs::Pile::new(b, n("baffle_speed_m_s").unwrap_or(1.0)).map_err(bad)?;

@@ -104,7 +104,10 @@ pub fn execute_hooked<R: Rig + Send, M: ContactModel, H: Hooks + Send>(
     let mut storage;
     let mut world = match start {
         Some(state) => {
-            storage = state.storage();
+            // The rig's own capacity too: a run resumed before its pour's top-ups still needs
+            // their reserve (and gets the grid an uninterrupted run has).
+            let ((b, s), (rb, rs)) = (state.capacity(), rig.capacity());
+            storage = HeapStorage::new(Capacity::for_particles(b.max(rb), s.max(rs)));
             state
                 .restore(&mut storage, model.capabilities().range)
                 .map_err(RunError::Resume)?

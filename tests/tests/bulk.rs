@@ -284,10 +284,10 @@ fn pile(mu: f64, mu_r: f64, seed: u64) -> (f64, f64) {
     let one = Threads::new(1).unwrap();
     let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
     // The pour (0.55 of the box, the spheres pack at about 0.5) overflowed and was struck level
-    // before the baffle rose: the heap struck off is positive (a pour short of the rim would have
-    // stopped the run without outputs).
+    // before the baffle rose: the heap struck off is positive, and no top-up was needed.
     let struck = output(&out, "struck_mass_g");
     assert!(struck > 0.0, "struck {struck} g");
+    assert_eq!(output(&out, "top_ups"), 0.0);
     // Every settling phase, the run-out included, ended with the seeds at rest.
     assert_eq!(output(&out, "phases_timed_out"), 0.0);
     (
@@ -348,14 +348,34 @@ fn bulk_density_lies_between_loose_and_close_packing() {
         "{struck} + {kept} > {poured} g"
     );
     assert_eq!(output(&out, "phases_timed_out"), 0.0);
+    assert_eq!(output(&out, "top_ups"), 0.0);
 
-    // A pour of 0.3 of the box volume settles far below the rim: the run stops in the short
-    // phase with no output, instead of reporting 0.3 × the seed density as a bulk density.
-    let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.3, 0.55, 0.05, 1);
+    // A pour of 0.3 of the box volume settles far below the rim: without top-ups the run stops
+    // in the short phase with no output, instead of reporting 0.3 × the seed density as a bulk
+    // density.
+    let mut b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.3, 0.55, 0.05, 1);
+    b.max_top_ups = 0;
     let mut rig = chufa_rigs::BulkDensity::new(b);
     let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
     assert!(out.outputs.is_empty(), "{:?}", out.outputs);
     assert_eq!(chufa_core::Rig::phase(&rig), chufa_rigs::bulk::SHORT_PHASE);
+
+    // With its top-ups (the default) a pour of 0.4, short by itself, is filled up until it
+    // overflows (the top-ups may add half of it: 0.6 in all), and the box then holds what a
+    // pour that overflowed at once holds: the packing is the seeds', not the pour's. The pour-to-pour sd of this box's solid fraction is about 1 % (the full-size box:
+    // 636.6 ± 6.2 kg/m³ over three seeds); the topped bed's upper layers settle onto a bed at rest
+    // instead of falling with it, so 5 % is allowed.
+    let b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.4, 0.55, 0.05, 1);
+    let mut rig = chufa_rigs::BulkDensity::new(b);
+    let topped = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    let n = output(&topped, "top_ups");
+    assert!((1.0..=3.0).contains(&n), "{n} top-ups");
+    assert!(output(&topped, "struck_mass_g") > 0.0);
+    let phi_topped = output(&topped, "solid_fraction");
+    assert!(
+        (phi_topped - phi).abs() < 0.05 * phi,
+        "topped {phi_topped} against {phi}"
+    );
 }
 
 #[test]

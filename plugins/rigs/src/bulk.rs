@@ -21,9 +21,15 @@
 //! leave the scraper nothing to strike, and the bulk density would only echo the poured mass
 //! (Jinong 2's flat seeds, poured at 0.65 of the box volume, read 825 ± 0 kg/m³ = 0.65 × the
 //! seed density). So when the pour has settled, the rig checks the bed's top against the rim in
-//! every cell of a coarse grid over the box; a bed short of it ends the run without outputs
-//! (phase [`SHORT_PHASE`]) instead of reporting the fill as a measurement, and the mass the
-//! scraper struck off is an output (`struck_mass_g`).
+//! every cell of a coarse grid over the box. A bed short of it is topped up as a person filling
+//! the box would: a further batch of seeds, enough for the shortfall and two seed diameters more,
+//! is poured from above the bed and left to settle, up to [`OpenBox::max_top_ups`] times
+//! ([`TOP_UPS`] by default, with at most [`TOP_UP_RESERVE`] of the first pour's seeds in all).
+//! Jinong 2's flat 9-sphere seeds, poured at the default 0.8 of the box volume into the 120 mm
+//! pile box, settled short of the rim (seed 1, exit 3 after 2951 s) before top-ups existed. A
+//! bed still short after them ends the run without outputs (phase [`SHORT_PHASE`]) instead of
+//! reporting the fill as a measurement. The mass the scraper struck off is an output
+//! (`struck_mass_g`), and so are the top-ups (`top_ups`).
 
 use crate::pour::{LineFit, Pour, Region, at_rest, seed_density};
 use chufa_core::glam::{DVec2, DVec3};
@@ -60,9 +66,14 @@ const FLOW: u8 = 4;
 const DONE: u8 = 5;
 const SHORT: u8 = 6;
 
-/// The phase a run ends in when the settled pour does not reach the rim everywhere.
-pub const SHORT_PHASE: &str =
-    "pour short of the rim: nothing to scrape level (raise fill_solid_fraction)";
+/// The phase a run ends in when the settled pour does not reach the rim everywhere, after its
+/// top-ups.
+pub const SHORT_PHASE: &str = "pour short of the rim after its top-ups: nothing to scrape level (raise fill_solid_fraction or max_top_ups)";
+/// Top-up pours a bed short of the rim gets by default ([`OpenBox::max_top_ups`]).
+pub const TOP_UPS: u32 = 3;
+/// The top-ups pour at most this fraction of the first pour's seeds in all: the storage the
+/// run reserves for them.
+pub const TOP_UP_RESERVE: f64 = 0.5;
 
 /// Where a run of an open-box rig stands: what both rigs save in a checkpoint first.
 #[derive(Clone, Copy, Debug, Default)]
@@ -75,10 +86,14 @@ struct Progress {
     poured: f64,
     /// Settling phases cut off at [`MAX_PHASE_S`] before the seeds came to rest.
     timed_out: f64,
+    /// Top-up pours so far.
+    top_ups: f64,
+    /// Seeds they added.
+    added: f64,
 }
 
 impl Progress {
-    const SAVED: usize = 4;
+    const SAVED: usize = 6;
 
     fn save(&self, out: &mut [f64]) {
         out[..Self::SAVED].copy_from_slice(&[
@@ -86,6 +101,8 @@ impl Progress {
             self.since,
             self.poured,
             self.timed_out,
+            self.top_ups,
+            self.added,
         ]);
     }
 
@@ -95,6 +112,8 @@ impl Progress {
             since: s[1],
             poured: s[2],
             timed_out: s[3],
+            top_ups: s[4],
+            added: s[5],
         }
     }
 }
@@ -120,6 +139,9 @@ pub struct OpenBox {
     /// the seeds' reach, so that a removed seed touches nothing in the box ([`GONE_DEPTH_M`];
     /// `f64::INFINITY` keeps every seed, on the catch floor).
     pub gone_depth_m: f64,
+    /// Top-up pours a bed that settles short of the rim gets before the run stops short
+    /// ([`TOP_UPS`]; 0 stops at the first pour).
+    pub max_top_ups: u32,
     n_seeds: usize,
 }
 
@@ -196,6 +218,7 @@ impl OpenBox {
             scraper_speed_m_s,
             dt,
             gone_depth_m: GONE_DEPTH_M,
+            max_top_ups: TOP_UPS,
             n_seeds,
         })
     }
@@ -205,9 +228,77 @@ impl OpenBox {
         self.pour.equivalent_diameter(seed_density(&self.materials))
     }
 
-    /// Seeds poured.
+    /// Seeds poured first (top-ups come on top).
     pub fn seeds(&self) -> usize {
         self.n_seeds
+    }
+
+    /// Seeds the top-ups may add in all: none without top-ups.
+    fn reserve(&self) -> usize {
+        if self.max_top_ups == 0 {
+            0
+        } else {
+            libm::ceil(self.n_seeds as f64 * TOP_UP_RESERVE) as usize
+        }
+    }
+
+    /// Pour a top-up batch over a settled bed short of the rim, as [`Self::setup`]'s column
+    /// over the box: enough seeds for the lowest cell's shortfall plus two seed diameters, in
+    /// proportion to the seeds in the box over their mean height, whose top layer sits where
+    /// the first column's did (and none below the highest seed already there). Returns the seeds added, or `None` when no more may be added (the top-ups
+    /// or their reserve used up, no room under the column's top).
+    fn top_up(&self, world: &mut World<'_>, run: &Progress) -> Option<usize> {
+        if run.top_ups >= self.max_top_ups as f64 {
+            return None;
+        }
+        let (top, nx, ny) = self.surface(world, 2.0 * self.seed_diameter());
+        let cells = top[..nx].iter().flat_map(|row| row[..ny].iter());
+        let lowest = cells
+            .clone()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0);
+        let mean = cells.map(|&z| z.max(0.0)).sum::<f64>() / (nx * ny) as f64;
+        let s = self.size;
+        let inside = world
+            .bodies()
+            .iter()
+            .filter(|b| {
+                let p = b.position;
+                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0
+            })
+            .count();
+        let region = self.region();
+        let per = self.pour.per_layer(&region).max(1);
+        let shortfall = s.z - lowest + 2.0 * self.seed_diameter();
+        let wanted = if mean > 0.0 {
+            libm::ceil(inside as f64 * shortfall / mean) as usize
+        } else {
+            self.n_seeds
+        };
+        let z0 = crate::pour::top_of(world) + self.pour.reach() + 2e-4;
+        let room = libm::floor((self.column_top() - self.pour.reach() - z0) / self.pour.pitch());
+        let fits = if room >= 0.0 {
+            (room as usize + 1) * per
+        } else {
+            0
+        };
+        let left = self.reserve().saturating_sub(run.added as usize);
+        let k = wanted.max(per).min(left).min(fits);
+        if k == 0 {
+            return None;
+        }
+        // Dropped from the top of the first pour's column rather than from just above the bed:
+        // seeds that land slower pack looser (topped from just above the bed, the test box of
+        // `tests/tests/bulk.rs` held a solid fraction of 0.438 against 0.465 poured at once).
+        let layers = k.div_ceil(per);
+        let z0 =
+            z0.max(self.column_top() - self.pour.reach() - (layers - 1) as f64 * self.pour.pitch());
+        let first = self.n_seeds + run.added as usize;
+        self.pour
+            .fill_from(world, &region, z0, first..first + k)
+            .ok()?;
+        Some(k)
     }
 
     fn region(&self) -> Region {
@@ -451,16 +542,26 @@ impl OpenBox {
             world.remove_bodies(|_, b, _| b.position.z < gone);
         }
         let t = world.time();
+        let so_far = *run;
         let Progress {
             phase,
             since,
             poured,
             timed_out,
+            top_ups,
+            added,
         } = run;
         match *phase {
             POUR if self.settled(world, *since, timed_out) => {
                 if !self.reaches_rim(world) {
-                    *phase = SHORT;
+                    match self.top_up(world, &so_far) {
+                        Some(k) => {
+                            *added += k as f64;
+                            *top_ups += 1.0;
+                            *since = t;
+                        }
+                        None => *phase = SHORT,
+                    }
                     return;
                 }
                 *poured = self.column_mass(world);
@@ -527,6 +628,7 @@ const BULK_OUTPUTS: &[OutputSpec] = &[
     },
     STRUCK_MASS,
     TIMED_OUT,
+    TOPPED_UP,
 ];
 
 /// Settling phases cut off, an output of both rigs.
@@ -534,6 +636,13 @@ const TIMED_OUT: OutputSpec = OutputSpec {
     key: "phases_timed_out",
     unit: "1",
     doc: "settling phases (the pour, the settling after the scrape, the pile's run-out) that ended at their 3 s limit with the seeds still moving instead of at rest (0: the result comes from seeds at rest)",
+};
+
+/// The top-ups, an output of both rigs.
+const TOPPED_UP: OutputSpec = OutputSpec {
+    key: "top_ups",
+    unit: "1",
+    doc: "further batches poured because the settled bed fell short of the rim (0: the first pour overflowed the box)",
 };
 
 /// The mass the scraper removed, an output of both rigs.
@@ -609,7 +718,7 @@ macro_rules! open_box_rig {
             self.open_box.config()
         }
         fn capacity(&self) -> (usize, usize) {
-            let n = self.open_box.n_seeds;
+            let n = self.open_box.n_seeds + self.open_box.reserve();
             (n, n * self.open_box.pour.template.spheres.len())
         }
     };
@@ -648,6 +757,7 @@ impl Rig for BulkDensity {
             "mass_in_box_g" => Some(inside * 1e3),
             "struck_mass_g" => Some((self.run.poured - inside) * 1e3),
             "phases_timed_out" => Some(self.run.timed_out),
+            "top_ups" => Some(self.run.top_ups),
             _ => None,
         }
     }
@@ -657,7 +767,8 @@ impl Rig for BulkDensity {
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let b = &self.open_box;
         let scrape = (b.size.x + 4.0 * b.pour.reach()) / b.scraper_speed_m_s;
-        ((2.0 * MAX_PHASE_S + scrape) / b.dt) as u64 + 1000
+        let top_ups = b.max_top_ups as f64 * MAX_PHASE_S;
+        ((2.0 * MAX_PHASE_S + top_ups + scrape) / b.dt) as u64 + 1000
     }
     fn series(&self) -> &'static [OutputSpec] {
         BULK_SERIES
@@ -680,7 +791,7 @@ impl Rig for BulkDensity {
         let [.., r] = <[f64; Progress::SAVED + 1]>::try_from(s).map_err(|_| ParamError {
             field: "bulk-density state",
             value: s.len() as f64,
-            range: "5 values",
+            range: "7 values",
         })?;
         self.run = Progress::load(s);
         self.result = (!r.is_nan()).then_some(r);
@@ -706,6 +817,7 @@ const PILE_OUTPUTS: &[OutputSpec] = &[
     },
     STRUCK_MASS,
     TIMED_OUT,
+    TOPPED_UP,
 ];
 
 const PILE_SERIES: &[OutputSpec] = &[
@@ -834,6 +946,7 @@ impl Rig for Pile {
             "mass_in_box_g" => Some(m * 1e3),
             "struck_mass_g" => Some(self.struck * 1e3),
             "phases_timed_out" => Some(self.run.timed_out),
+            "top_ups" => Some(self.run.top_ups),
             _ => None,
         }
     }
@@ -844,7 +957,8 @@ impl Rig for Pile {
         let b = &self.open_box;
         let scrape = (b.size.x + 4.0 * b.pour.reach()) / b.scraper_speed_m_s;
         let lift = (b.size.z + 2.0 * b.pour.reach()) / self.baffle_speed_m_s;
-        ((3.0 * MAX_PHASE_S + scrape + lift) / b.dt) as u64 + 1000
+        let top_ups = b.max_top_ups as f64 * MAX_PHASE_S;
+        ((3.0 * MAX_PHASE_S + top_ups + scrape + lift) / b.dt) as u64 + 1000
     }
     fn series(&self) -> &'static [OutputSpec] {
         PILE_SERIES
@@ -875,7 +989,7 @@ impl Rig for Pile {
             <[f64; Progress::SAVED + 4]>::try_from(s).map_err(|_| ParamError {
                 field: "pile state",
                 value: s.len() as f64,
-                range: "8 values",
+                range: "10 values",
             })?;
         self.run = Progress::load(s);
         self.struck = struck;

@@ -255,6 +255,19 @@ impl Pour {
         z0: f64,
         count: usize,
     ) -> Result<f64, Error> {
+        self.fill_from(world, region, z0, 0..count)
+    }
+
+    /// [`Self::fill`] with the seeds `seeds` of the population (a later batch, such as a
+    /// top-up, continues the index, so its seeds are new ones): the first of them at the first
+    /// lattice point of the layer at `z0`.
+    pub fn fill_from(
+        &self,
+        world: &mut World<'_>,
+        region: &Region,
+        z0: f64,
+        seeds: core::ops::Range<usize>,
+    ) -> Result<f64, Error> {
         let per = self.per_layer(region);
         if per == 0 {
             return Err(Error::Param(ParamError {
@@ -265,11 +278,12 @@ impl Pour {
         }
         let p = self.pitch();
         let mut top = z0;
-        for i in 0..count {
-            let (_, xy) = self.layer_points(region, i % per);
+        let first = seeds.start;
+        for i in seeds {
+            let (_, xy) = self.layer_points(region, (i - first) % per);
             let mut r = self.stream(i ^ 0x0FF5_E700_0000);
             let jitter = DVec2::new(r.uniform() - 0.5, r.uniform() - 0.5) * 0.1 * p;
-            let z = z0 + (i / per) as f64 * p;
+            let z = z0 + ((i - first) / per) as f64 * p;
             let c = self.particle(i);
             let mut d =
                 BodyDesc::at_rest(c.view(), DVec3::new(xy.x + jitter.x, xy.y + jitter.y, z));
