@@ -767,8 +767,9 @@ const DIRECT_SHEAR_DT: Spec = Spec {
 /// Seed volume the open-box rigs pour, as a fraction of the box volume: above the packing of
 /// every model at its calibrated parameters (Jinong 2's 9-sphere seeds pack at 0.73 of their
 /// seed volume in the 75 mm box, so the earlier 0.65 left its box short of the rim), so that a
-/// heap forms and the scraper strikes it off. Lower friction packs denser; a run that then
-/// stops short says to raise it.
+/// heap forms and the scraper strikes it off. Lower friction packs denser, and Jinong 2's
+/// 9-sphere seeds fell short of the rim of the 120 mm pile box at 0.8: a bed short of it is
+/// topped up ([`MAX_TOP_UPS`]), and one still short stops the run, saying to raise it.
 const OPEN_BOX_FILL: f64 = 0.8;
 const OPEN_BOX_FILL_DOC: &str = "seed volume poured, as a fraction of the box volume (0.8: above every model's packing at its calibrated parameters bar Jinong 2's flat seeds, so a heap forms and the scraper strikes it off; a bed short of the rim is topped up, see max_top_ups)";
 

@@ -667,7 +667,7 @@ fn table6_section(c: &Ctx<'_>, md: &mut String, plots: &Path) -> Result<(), Stri
 fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
     md.push_str("## 4. Piling and bulk density against the sphere count (Figures 22 and 24)\n\n");
     if !c.a.bulk {
-        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile of Jinong 1 (2,621 seeds, 23,589 spheres, 879,850 steps) took 1794 s alone on one core of this machine, poured at the earlier default of 0.55 of the box volume and with the seeds that ran out heaped on a catch floor below the box (that heap rose to the outlet and dammed the run-out; they now leave the run 25 mm below the box); the open boxes now pour 0.8 (a pour short of the rim stops the run), about 45 % more seeds. Jinong 2's smaller seeds and the 11- and 13-sphere models take longer, so the 27 pile runs take about 20 core-hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
+        md.push_str("Not run in this report: `chufa validate --bulk` runs the nine variety × sphere-count models, three seeds each. A full-size 9-sphere pile of Jinong 1 (2,621 seeds, 23,589 spheres, 879,850 steps) took 1794 s alone on one core of this machine, poured at the earlier default of 0.55 of the box volume and with the seeds that ran out heaped on a catch floor below the box (that heap rose to the outlet and dammed the run-out; they now leave the run 25 mm below the box); the open boxes now pour 0.8 (a bed short of the rim is topped up; one still short stops the run), about 45 % more seeds. Jinong 2's smaller seeds and the 11- and 13-sphere models take longer, so the 27 pile runs take about 20 core-hours. The rigs' physical checks at CI size are in `tests/tests/bulk.rs`.\n\n");
         return Ok(());
     }
     md.push_str("| variety | spheres | angle of repose, ° | bulk density, kg/m³ |\n| --- | --- | --- | --- |\n");
@@ -690,8 +690,8 @@ fn bulk_section(c: &Ctx<'_>, md: &mut String) -> Result<(), String> {
                 .step_by(2)
                 .filter_map(|r| output(r, "bulk_density_kg_m3"))
                 .collect();
-            // A run that stopped (a pour short of the rim: Jinong 2's 9-sphere pile at the
-            // 0.8 fill) has no outputs; the cell says how many seeds gave one, not NaN.
+            // A run that stopped (a pour short of the rim even after its top-ups) has no
+            // outputs; the cell says how many seeds gave one, not NaN.
             let _ = writeln!(
                 md,
                 "| {} | {n} | {} | {} |",
