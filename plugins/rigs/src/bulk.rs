@@ -695,8 +695,9 @@ fn control_for(phase: u8) -> Control {
     }
 }
 
-fn phase_name(p: u8) -> &'static str {
-    match p {
+fn phase_name(run: &Progress) -> &'static str {
+    match run.phase {
+        POUR if run.top_ups > 0.0 => "top-up",
         POUR => "pour",
         SCRAPE => "scrape",
         SETTLE => "settle",
@@ -762,7 +763,7 @@ impl Rig for BulkDensity {
         }
     }
     fn phase(&self) -> &'static str {
-        phase_name(self.run.phase)
+        phase_name(&self.run)
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let b = &self.open_box;
@@ -951,7 +952,7 @@ impl Rig for Pile {
         }
     }
     fn phase(&self) -> &'static str {
-        phase_name(self.run.phase)
+        phase_name(&self.run)
     }
     fn max_steps(&self, _world: &World<'_>) -> u64 {
         let b = &self.open_box;
