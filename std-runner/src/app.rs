@@ -2200,6 +2200,12 @@ fn drive(
                 chufa_rigs::bulk::MAX_PHASE_S
             );
         }
+        let top_ups = get("top_ups");
+        if top_ups > 0.0 {
+            crate::outln!(
+                "  note: the first pour settled short of the rim and was topped up {top_ups:.0} time(s) before the scrape (a larger fill_solid_fraction pours it at once)"
+            );
+        }
         let shear_dt = match &ff {
             AnyRig::DirectShear(ds) if ds.shear_dt() != ds.dt => {
                 format!(", shearing at {:.2e} s", ds.shear_dt())
