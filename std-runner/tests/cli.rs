@@ -732,6 +732,51 @@ fn a_run_that_cannot_finish_exits_3_naming_its_phase() {
 }
 
 #[test]
+fn a_bulk_box_short_of_the_rim_is_topped_up_or_stops_naming_the_keys() {
+    // A 50 mm box (CI size) poured at 0.4 of its volume: equivalent spheres pack at about 0.47,
+    // so the first pour settles short of the rim.
+    let bulk = |extra: &[&str]| {
+        let mut c = chufa();
+        c.args([
+            "run",
+            "bulk-density",
+            "--set",
+            "box_length_mm=50",
+            "--set",
+            "box_height_mm=45",
+            "--set",
+            "fill_solid_fraction=0.4",
+        ])
+        .args(extra);
+        c.output().unwrap()
+    };
+    // Topped up (the default), it overflows, is struck and says so.
+    let out = bulk(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("was topped up"), "{text}");
+    let json = succeeded(&bulk(&["--json"]));
+    let topped = json["outputs"]["top_ups"].as_f64().unwrap();
+    assert!(topped >= 1.0, "{json}");
+    assert!(json["outputs"]["struck_mass_g"].as_f64().unwrap() > 0.0);
+    assert_eq!(json["parameters"]["max_top_ups"]["value"], 3.0, "{json}");
+    // Without top-ups the run stops in the short phase, exit 3, naming both keys to raise.
+    let out = bulk(&["--set", "max_top_ups=0"]);
+    assert_eq!(out.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("short of the rim")
+            && err.contains("fill_solid_fraction")
+            && err.contains("max_top_ups"),
+        "{err}"
+    );
+}
+
+#[test]
 fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     // Equivalent spheres, the default level fill (the strike removes seeds in the very step the
     // pour is saved), sheared 1 mm: CI size. The pour is the same at every stress, and a run
