@@ -779,7 +779,7 @@ const MAX_TOP_UPS: Spec = Spec {
     unit: "1",
     default: "3",
     kind: number(0.0, false, 10.0, false),
-    doc: "further batches poured onto a settled bed short of the rim (each sized for the shortfall plus two seed diameters, at most half the first pour in all); a bed still short stops the run",
+    doc: "further batches poured onto a settled bed short of the rim (each sized for the shortfall plus two seed diameters; all of them together at most a sixth of the first pour per top-up allowed, half of it at 3); a bed still short stops the run",
 };
 
 /// The piling test's own parameters.

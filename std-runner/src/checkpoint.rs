@@ -23,8 +23,8 @@ pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
 /// output is written as steps or simulated seconds (`output::Every`), not as two step counts.
 /// 5: the pile's and bulk density's states hold the mass poured over the box (and the pile's
 /// the mass struck off), for `struck_mass_g`. 6: both also hold how many settling phases
-/// timed out (`phases_timed_out`).
-pub const FORMAT_VERSION: u32 = 6;
+/// timed out (`phases_timed_out`). 7: both also hold their top-ups and the seeds these added.
+pub const FORMAT_VERSION: u32 = 7;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Everything a world holds that a resume needs.

@@ -376,6 +376,15 @@ fn bulk_density_lies_between_loose_and_close_packing() {
         (phi_topped - phi).abs() < 0.05 * phi,
         "topped {phi_topped} against {phi}"
     );
+
+    // More top-ups allowed may pour more: the 0.3 pour, which three top-ups (at most 0.15 more)
+    // cannot be sure to fill, overflows with ten (at most 0.5 more).
+    let mut b = open_box(DVec3::new(0.05, 0.05, 0.045), 0.3, 0.55, 0.05, 1);
+    b.max_top_ups = 10;
+    let mut rig = chufa_rigs::BulkDensity::new(b);
+    let out = execute(&mut rig, &PaperModel::default(), &one, |_, _| true).unwrap();
+    assert!(output(&out, "top_ups") >= 1.0);
+    assert!(output(&out, "struck_mass_g") > 0.0);
 }
 
 #[test]

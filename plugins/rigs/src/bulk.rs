@@ -24,7 +24,8 @@
 //! every cell of a coarse grid over the box. A bed short of it is topped up as a person filling
 //! the box would: a further batch of seeds, enough for the shortfall and two seed diameters more,
 //! is poured from above the bed and left to settle, up to [`OpenBox::max_top_ups`] times
-//! ([`TOP_UPS`] by default, with at most [`TOP_UP_RESERVE`] of the first pour's seeds in all).
+//! ([`TOP_UPS`] by default, with at most [`TOP_UP_RESERVE`] of the first pour's seeds in all,
+//! more when more top-ups are allowed).
 //! Jinong 2's flat 9-sphere seeds, poured at the default 0.8 of the box volume into the 120 mm
 //! pile box, settled short of the rim (seed 1, exit 3 after 2951 s) before top-ups existed. A
 //! bed still short after them ends the run without outputs (phase [`SHORT_PHASE`]) instead of
@@ -71,8 +72,9 @@ const SHORT: u8 = 6;
 pub const SHORT_PHASE: &str = "pour short of the rim after its top-ups: nothing to scrape level (raise fill_solid_fraction or max_top_ups)";
 /// Top-up pours a bed short of the rim gets by default ([`OpenBox::max_top_ups`]).
 pub const TOP_UPS: u32 = 3;
-/// The top-ups pour at most this fraction of the first pour's seeds in all: the storage the
-/// run reserves for them.
+/// The top-ups pour at most this fraction of the first pour's seeds in all at the default
+/// [`TOP_UPS`] (a sixth of it per top-up allowed, any of which may use it all): the storage the
+/// run reserves for them, so that raising [`OpenBox::max_top_ups`] also raises what they may pour.
 pub const TOP_UP_RESERVE: f64 = 0.5;
 
 /// Where a run of an open-box rig stands: what both rigs save in a checkpoint first.
@@ -238,14 +240,15 @@ impl OpenBox {
         if self.max_top_ups == 0 {
             0
         } else {
-            libm::ceil(self.n_seeds as f64 * TOP_UP_RESERVE) as usize
+            let per_top_up = TOP_UP_RESERVE / TOP_UPS as f64;
+            libm::ceil(self.n_seeds as f64 * per_top_up * self.max_top_ups as f64) as usize
         }
     }
 
     /// Pour a top-up batch over a settled bed short of the rim, as [`Self::setup`]'s column
     /// over the box: enough seeds for the lowest cell's shortfall plus two seed diameters, in
-    /// proportion to the seeds in the box over their mean height, whose top layer sits where
-    /// the first column's did (and none below the highest seed already there). Returns the seeds added, or `None` when no more may be added (the top-ups
+    /// proportion to the seeds in the box over their mean height, whose top seeds reach the top
+    /// of the first pour's column (and none lies below the highest seed already there). Returns the seeds added, or `None` when no more may be added (the top-ups
     /// or their reserve used up, no room under the column's top).
     fn top_up(&self, world: &mut World<'_>, run: &Progress) -> Option<usize> {
         if run.top_ups >= self.max_top_ups as f64 {
@@ -534,8 +537,8 @@ impl OpenBox {
     }
 
     /// Advance the shared phases (pour, scrape, settle) of a run's [`Progress`], recording the
-    /// mass over the footprint when the pour has settled; a pour short of the rim ends in
-    /// `SHORT`.
+    /// mass over the footprint when the pour has settled; a pour short of the rim is topped up,
+    /// and one still short when no top-up is left ends in `SHORT`.
     fn control(&self, world: &mut World<'_>, run: &mut Progress) {
         let gone = -self.gone_depth_m;
         if world.bodies().iter().any(|b| b.position.z < gone) {
@@ -649,7 +652,7 @@ const TOPPED_UP: OutputSpec = OutputSpec {
 const STRUCK_MASS: OutputSpec = OutputSpec {
     key: "struck_mass_g",
     unit: "g",
-    doc: "mass over the box when the pour settled less the mass left in it after scraping (the heap struck off; a run whose pour falls short of the rim stops without outputs)",
+    doc: "mass over the box when the pour settled less the mass left in it after scraping (the heap struck off, top-ups included; a run whose bed stays short of the rim after its top-ups stops without outputs)",
 };
 
 const BULK_SERIES: &[OutputSpec] = &[
