@@ -455,7 +455,7 @@ const SEED_METER: &[Spec] = &[
         key: "holes",
         unit: "1",
         default: "12",
-        kind: number(1.0, false, 64.0, false),
+        kind: Kind::Count { min: 1, max: 64 },
         doc: "suction holes on the pitch circle",
     },
     Spec {
@@ -504,7 +504,7 @@ const SEED_METER: &[Spec] = &[
         key: "seeds",
         unit: "1",
         default: "60",
-        kind: number(1.0, false, 200.0, false),
+        kind: Kind::Count { min: 1, max: 200 },
         doc: "seeds in the hopper",
     },
     Spec {
@@ -778,7 +778,7 @@ const MAX_TOP_UPS: Spec = Spec {
     key: "max_top_ups",
     unit: "1",
     default: "3",
-    kind: number(0.0, false, 10.0, false),
+    kind: Kind::Count { min: 0, max: 10 },
     doc: "further batches poured onto a settled bed short of the rim (each sized for the shortfall plus two seed diameters; all of them together at most a sixth of the first pour per top-up allowed, half of it at 3); a bed still short stops the run",
 };
 

@@ -22,6 +22,13 @@ pub enum Kind {
     },
     /// One of these words.
     Choice(&'static [&'static str]),
+    /// A whole number in `[min, max]` (a count: holes, seeds, top-ups).
+    Count {
+        /// Least value.
+        min: u32,
+        /// Greatest value.
+        max: u32,
+    },
 }
 
 /// One parameter of a rig.
@@ -70,6 +77,7 @@ impl Spec {
                 format!("{}{min}, {hi}", if open_min { "(" } else { "[" })
             }
             Kind::Choice(c) => c.join(" | "),
+            Kind::Count { min, max } => format!("whole number in [{min}, {max}]"),
         }
     }
 
@@ -115,6 +123,18 @@ impl Spec {
                 if !(x.is_finite() && low_ok && high_ok) {
                     return Err(format!(
                         "{} = {x} is outside the valid range {} {}",
+                        self.key,
+                        self.range(),
+                        self.unit
+                    ));
+                }
+                Ok(Param::Number(x))
+            }
+            Kind::Count { min, max } => {
+                let x: f64 = text.trim().parse().unwrap_or(f64::NAN);
+                if !(x.fract() == 0.0 && x >= min as f64 && x <= max as f64) {
+                    return Err(format!(
+                        "{} = {text:?} is not valid (valid: {} {})",
                         self.key,
                         self.range(),
                         self.unit

@@ -507,6 +507,14 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             "normal_stress_kpa = -5 is outside",
         ),
         (
+            vec!["run", "pile", "--set", "max_top_ups=2.5"],
+            "max_top_ups = \"2.5\" is not valid (valid: whole number in [0, 10]",
+        ),
+        (
+            vec!["run", "seed-meter", "--set", "holes=0"],
+            "holes = \"0\" is not valid (valid: whole number in [1, 64]",
+        ),
+        (
             vec!["run", "direct-shear", "--set", "shear_speed_m_s=0"],
             "shear_speed_m_s = 0 is outside",
         ),
