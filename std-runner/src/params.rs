@@ -134,10 +134,9 @@ impl Spec {
                 let x: f64 = text.trim().parse().unwrap_or(f64::NAN);
                 if !(x.fract() == 0.0 && x >= min as f64 && x <= max as f64) {
                     return Err(format!(
-                        "{} = {text:?} is not valid (valid: {} {})",
+                        "{} = {text:?} is not valid (valid: {})",
                         self.key,
-                        self.range(),
-                        self.unit
+                        self.range()
                     ));
                 }
                 Ok(Param::Number(x))
