@@ -248,8 +248,9 @@ impl OpenBox {
     /// Pour a top-up batch over a settled bed short of the rim, as [`Self::setup`]'s column
     /// over the box: enough seeds for the lowest cell's shortfall plus two seed diameters, in
     /// proportion to the seeds in the box over their mean height, whose top seeds reach the top
-    /// of the first pour's column (and none lies below the highest seed already there). Returns the seeds added, or `None` when no more may be added (the top-ups
-    /// or their reserve used up, no room under the column's top).
+    /// of the first pour's column (and none lies below the highest seed already there).
+    /// Returns the seeds added, or `None` when no more may be added (the top-ups or their
+    /// reserve used up, no room under the column's top).
     fn top_up(&self, world: &mut World<'_>, run: &Progress) -> Option<usize> {
         if run.top_ups >= self.max_top_ups as f64 {
             return None;
