@@ -1516,7 +1516,8 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         }
         "seed-meter" => {
             let d = chufa_rigs::SeedMeterParams::default();
-            let count = |k: &str, dflt: usize| n(k).map_or(dflt, |x| x.round() as usize);
+            // `Kind::Count` parameters: whole numbers, checked.
+            let count = |k: &str, dflt: usize| n(k).map_or(dflt, |x| x as usize);
             let p = chufa_rigs::SeedMeterParams {
                 disc_rpm: n("disc_rpm").unwrap_or(d.disc_rpm),
                 holes: count("holes", d.holes),
@@ -1609,8 +1610,7 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
                 1e-5,
             )
             .map_err(bad)?;
-            b.max_top_ups =
-                n("max_top_ups").map_or(chufa_rigs::bulk::TOP_UPS, |x| x.round() as u32);
+            b.max_top_ups = n("max_top_ups").map_or(chufa_rigs::bulk::TOP_UPS, |x| x as u32);
             if pile {
                 let p =
                     chufa_rigs::Pile::new(b, n("baffle_speed_m_s").unwrap_or(1.0)).map_err(bad)?;

@@ -35,7 +35,8 @@
 use crate::pour::{LineFit, Pour, Region, at_rest, seed_density};
 use chufa_core::glam::{DVec2, DVec3};
 use chufa_core::{
-    Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World, WorldConfig,
+    Body, Control, Error, MaterialTable, OutputSpec, ParamError, Rig, Wall, WallShape, World,
+    WorldConfig,
 };
 
 /// Most seeds an open box is filled with.
@@ -235,14 +236,10 @@ impl OpenBox {
         self.n_seeds
     }
 
-    /// Seeds the top-ups may add in all: none without top-ups.
+    /// Seeds the top-ups may add in all (none without top-ups).
     fn reserve(&self) -> usize {
-        if self.max_top_ups == 0 {
-            0
-        } else {
-            let per_top_up = TOP_UP_RESERVE / TOP_UPS as f64;
-            libm::ceil(self.n_seeds as f64 * per_top_up * self.max_top_ups as f64) as usize
-        }
+        let per_top_up = TOP_UP_RESERVE / TOP_UPS as f64;
+        libm::ceil(self.n_seeds as f64 * per_top_up * self.max_top_ups as f64) as usize
     }
 
     /// Pour a top-up batch over a settled bed short of the rim, as [`Self::setup`]'s column
@@ -263,18 +260,10 @@ impl OpenBox {
             .fold(f64::INFINITY, f64::min)
             .max(0.0);
         let mean = cells.map(|&z| z.max(0.0)).sum::<f64>() / (nx * ny) as f64;
-        let s = self.size;
-        let inside = world
-            .bodies()
-            .iter()
-            .filter(|b| {
-                let p = b.position;
-                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0
-            })
-            .count();
+        let inside = self.over_floor(world, f64::INFINITY).count();
         let region = self.region();
         let per = self.pour.per_layer(&region).max(1);
-        let shortfall = s.z - lowest + 2.0 * self.seed_diameter();
+        let shortfall = self.size.z - lowest + 2.0 * self.seed_diameter();
         let wanted = if mean > 0.0 {
             libm::ceil(inside as f64 * shortfall / mean) as usize
         } else {
@@ -415,16 +404,16 @@ impl OpenBox {
 
     /// Mass of the seeds whose centre of mass lies over the box floor, no higher than `top`, kg.
     fn mass_over_floor(&self, world: &World<'_>, top: f64) -> f64 {
+        self.over_floor(world, top).map(|b| b.mass).sum()
+    }
+
+    /// The seeds whose centre of mass lies over the box floor, no higher than `top`.
+    fn over_floor<'w>(&self, world: &'w World<'_>, top: f64) -> impl Iterator<Item = &'w Body> {
         let s = self.size;
-        world
-            .bodies()
-            .iter()
-            .filter(|b| {
-                let p = b.position;
-                p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0 && p.z <= top
-            })
-            .map(|b| b.mass)
-            .sum()
+        world.bodies().iter().filter(move |b| {
+            let p = b.position;
+            p.x >= 0.0 && p.x <= s.x && p.y >= 0.0 && p.y <= s.y && p.z >= 0.0 && p.z <= top
+        })
     }
 
     fn scraper_x(world: &World<'_>) -> f64 {
