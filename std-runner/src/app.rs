@@ -417,8 +417,8 @@ const FREE_FALL: &[Spec] = &[
         key: "seed.youngs_modulus_pa",
         unit: "Pa",
         default: "measured",
-        kind: number(0.0, true, f64::INFINITY, false),
-        doc: "seed Young's modulus (measured: compression test)",
+        kind: number(1e4, false, 1e12, false),
+        doc: "seed Young's modulus (measured: compression test; the range runs from a soft foam to diamond, beyond it the contact time step is absurd)",
     },
     Spec {
         key: "seed.poisson_ratio",
@@ -548,8 +548,8 @@ const BULK_MATERIALS: &[Spec] = &[
         key: "seed.shear_modulus_pa",
         unit: "Pa",
         default: "calibrated",
-        kind: number(0.0, true, f64::INFINITY, false),
-        doc: "seed shear modulus (calibrated: 165 MPa, Table 11; Table 7 factor B)",
+        kind: number(1e4, false, 1e12, false),
+        doc: "seed shear modulus (calibrated: 165 MPa, Table 11; Table 7 factor B; the range runs from a soft foam to diamond, beyond it the contact time step is absurd)",
     },
     Spec {
         key: "seed.poisson_ratio",
@@ -713,14 +713,14 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         key: "shear_speed_m_s",
         unit: "m/s",
         default: "auto",
-        kind: number(0.0, true, 1.0, false),
-        doc: "speed of the lower box (auto: paper 0.002; fast: inertial number 5e-4, at least 0.002)",
+        kind: number(1e-4, false, 1.0, false),
+        doc: "speed of the lower box (auto: paper 0.002; fast: inertial number 5e-4, at least 0.002; below 1e-4 a 19 mm shear is beyond 1e8 steps)",
     },
     Spec {
         key: "shear_displacement_mm",
         unit: "mm",
         default: "auto",
-        kind: number(0.0, true, 24.72, false),
+        kind: number(1.0, false, 24.72, false),
         doc: "how far the lower box moves (auto: 19, the paper's 0.002 m/s from 2.5 s to 12 s)",
     },
     Spec {
@@ -1188,9 +1188,18 @@ fn run(a: RunArgs) -> Result<ExitCode, BadInput> {
         }
     }
     // Every case is checked before any runs.
-    let mut reqs = Vec::new();
+    let mut reqs: Vec<RunRequest> = Vec::new();
     for (label, sets) in &cases {
         let values = params::resolve(&specs, rig, config.as_deref(), sets).map_err(BadInput)?;
+        // 50 and 50.0 are one case: compare the values as parsed, not as typed.
+        if let Some((k, v)) = label
+            && let Some(twin) = reqs.iter().position(|r| r.params.get(k) == values.get(k))
+            && let Some((_, first)) = &cases[twin].0
+        {
+            return Err(BadInput(format!(
+                "--set {k}: the value {v} is listed twice (as {first})"
+            )));
+        }
         let out = match (&a.out, label) {
             (Some(dir), Some((k, v))) => Some(dir.join(format!("{k}={v}"))),
             (out, _) => out.clone(),
@@ -1313,7 +1322,24 @@ fn sweep_table(rig: &str, key: &str, cases: &[Value]) -> (String, String) {
         .map(|o| o.keys().cloned().collect())
         .unwrap_or_default();
     let mut csv = format!("{key},{}\n", outs.join(","));
-    let x = |c: &Value| c["parameters"][key]["value"].as_f64().unwrap_or(f64::NAN);
+    let value = |c: &Value| match &c["parameters"][key]["value"] {
+        Value::String(w) => w.clone(),
+        v => v.as_f64().map_or_else(|| v.to_string(), |x| x.to_string()),
+    };
+    // A word sweep (plate=steel,pmma) is plotted against the case's place in the list.
+    let words = cases
+        .iter()
+        .any(|c| c["parameters"][key]["value"].as_f64().is_none());
+    let xs: Vec<f64> = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            c["parameters"][key]["value"]
+                .as_f64()
+                .filter(|_| !words)
+                .unwrap_or((i + 1) as f64)
+        })
+        .collect();
     for c in cases {
         let row: Vec<String> = outs
             .iter()
@@ -1323,7 +1349,7 @@ fn sweep_table(rig: &str, key: &str, cases: &[Value]) -> (String, String) {
                     .map_or(String::new(), |v| v.to_string())
             })
             .collect();
-        csv.push_str(&format!("{},{}\n", x(c), row.join(",")));
+        csv.push_str(&format!("{},{}\n", value(c), row.join(",")));
     }
     let plotted: Vec<&str> = if rig == "seed-meter" {
         vec![
@@ -1341,7 +1367,8 @@ fn sweep_table(rig: &str, key: &str, cases: &[Value]) -> (String, String) {
         .map(|k| {
             cases
                 .iter()
-                .filter_map(|c| Some((x(c), c["outputs"][*k].as_f64()?, 0.0)))
+                .zip(&xs)
+                .filter_map(|(c, x)| Some((*x, c["outputs"][*k].as_f64()?, 0.0)))
                 .collect()
         })
         .collect();
@@ -1356,7 +1383,13 @@ fn sweep_table(rig: &str, key: &str, cases: &[Value]) -> (String, String) {
     } else {
         plotted.first().copied().unwrap_or("")
     };
-    let svg = crate::validate::xy_svg(&format!("{rig}: against {key}"), key, y, &series);
+    let x_label = if words {
+        let names: Vec<String> = cases.iter().map(value).collect();
+        format!("{key} (case 1, 2, ...: {})", names.join(", "))
+    } else {
+        key.to_string()
+    };
+    let svg = crate::validate::xy_svg(&format!("{rig}: against {key}"), &x_label, y, &series);
     (csv, svg)
 }
 
@@ -1434,7 +1467,7 @@ fn seed_model(
         seeds_cli::Builder::Paper,
         chufa_seeds::MassMode::Ellipsoid,
     )
-    .map_err(|e| BadInput(format!("--spheres: {e} (1 gives the equivalent sphere)")))?;
+    .map_err(|e| BadInput(format!("--spheres: {e}; 1 gives the equivalent sphere")))?;
     let mut rng = chufa_rigs::SplitMix64::new(req.seed);
     // Shoemake's uniform random rotation.
     let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
@@ -1467,7 +1500,15 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
         .fold(f64::INFINITY, f64::min);
     let n = |k: &str| params::number(&req.params, k);
     let plate = || plate_from(params::word(&req.params, "plate").unwrap_or("steel"));
-    let bad = |e: chufa_core::ParamError| BadInput(e.to_string());
+    // The open boxes' size check names the box, not the key that set it.
+    let bad = |e: chufa_core::ParamError| {
+        let keys = match (e.field, req.rig.as_str()) {
+            ("box size (smallest side, mm)", "pile") => " (set by box_mm)",
+            ("box size (smallest side, mm)", _) => " (set by box_length_mm and box_height_mm)",
+            _ => "",
+        };
+        BadInput(format!("{e}{keys}"))
+    };
     // The volume spread a pour draws from: the measured one (Table 2) times `size_spread`.
     let spread = || {
         let cv = chufa_seeds::population::volume_cv(&variety.dimensions());
@@ -2149,6 +2190,7 @@ fn drive(
             format!("the paper's {}-sphere model", req.spheres)
         };
         crate::outln!("{}: {} seed ({model})", ff.name(), variety.name());
+        let mut undefined = Vec::new();
         for o in ff.outputs() {
             let unit = if o.unit == "1" {
                 String::new()
@@ -2157,7 +2199,10 @@ fn drive(
             };
             let v = get(o.key);
             // Counts (struck seeds) and exact zeros read as integers, not "30.0000".
-            let v = if v == 0.0 {
+            let v = if v.is_nan() {
+                undefined.push(o.key);
+                "n/a".to_string()
+            } else if v == 0.0 {
                 "0".to_string()
             } else if v.fract() == 0.0 && v.abs() < 1e15 {
                 format!("{v:.0}")
@@ -2166,7 +2211,14 @@ fn drive(
             } else {
                 format!("{v:.4}")
             };
+            let unit = if v == "n/a" { "" } else { unit.as_str() };
             crate::outln!("  {} = {v}{unit}", o.key);
+        }
+        if !undefined.is_empty() {
+            crate::outln!(
+                "  note: {} undefined for this run, too few events to measure (e.g. a seed meter that released fewer than two single seeds); null in the JSON",
+                undefined.join(", ")
+            );
         }
         if input_value.is_nan() {
             crate::outln!("  {input_key}: {input_source}");
@@ -2371,6 +2423,11 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, BadInput> {
             a.rolling_friction
         )));
     }
+    if let Some(n) = a.trace_every.filter(|n| n % 1000 != 0) {
+        return Err(BadInput(format!(
+            "--trace-every {n}: valid a multiple of 1000 (the settling reports every 1000 steps)"
+        )));
+    }
     let bar = crate::progress::Progress::new(a.json || a.trace_every.is_some(), "settling");
     let trace = a.trace_every.filter(|&n| n > 0);
     let report = match bench::run(&opts, |done, w| {
@@ -2450,7 +2507,13 @@ fn shape_cmd(a: ShapeArgs) -> Result<ExitCode, BadInput> {
         MassArg::Ellipsoid => chufa_seeds::MassMode::Ellipsoid,
         MassArg::Union => chufa_seeds::MassMode::Union,
     };
-    let r = seeds_cli::build_shape(v, a.spheres, builder, mass).map_err(BadInput)?;
+    let r = seeds_cli::build_shape(v, a.spheres, builder, mass).map_err(|e| {
+        BadInput(if e.contains("is not a count of the paper's models") {
+            format!("{e}; --builder greedy builds any of 1..=16")
+        } else {
+            e
+        })
+    })?;
     if let Some(path) = &a.svg {
         files::write_atomic(path, seeds_cli::shape_svg(v, &r).as_bytes())
             .map_err(|e| BadInput(format!("--svg {}: {e}", path.display())))?;

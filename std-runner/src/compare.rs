@@ -38,9 +38,14 @@ pub struct CompareArgs {
     #[arg(long, default_value = "target/compare-store")]
     pub store: PathBuf,
     /// Simulations at a time.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     pub jobs: usize,
 }
+
+/// Seeds per condition a model may ask for: each is a full rig run, and a thousand is days of
+/// this machine's time.
+pub const MAX_REPLICATES: u64 = 1000;
 
 /// A model file:
 /// ```toml
@@ -287,8 +292,37 @@ impl Model {
                 ));
             }
         }
-        if self.replicates == Some(0) {
-            return Err("replicates = 0: at least 1 seed per condition is needed".into());
+        for v in self.spheres_by_variety.keys() {
+            if chufa_seeds::by_key(v).is_none() {
+                return Err(format!(
+                    "spheres_by_variety: {v:?} is not a variety (valid: jinong1, jinong2, jinong3)"
+                ));
+            }
+        }
+        if let Some(p) = self
+            .profile
+            .as_deref()
+            .filter(|p| !["fast", "paper"].contains(p))
+        {
+            return Err(format!(
+                "profile = {p:?} is not a profile (valid: fast, paper)"
+            ));
+        }
+        let reps = self.replicates.unwrap_or(3);
+        if !(1..=MAX_REPLICATES).contains(&reps) {
+            return Err(format!(
+                "replicates = {reps}: valid 1 to {MAX_REPLICATES} seeds per condition (each is a \
+                 full rig run)"
+            ));
+        }
+        let first = self.first_seed.unwrap_or(1);
+        if first.checked_add(reps - 1).is_none() {
+            return Err(format!(
+                "first_seed = {first}: with replicates = {reps} the seeds would pass {} (valid: \
+                 at most {})",
+                u64::MAX,
+                u64::MAX - (reps - 1)
+            ));
         }
         Ok(())
     }
@@ -438,6 +472,16 @@ pub fn read_measurements(
     file: &str,
     info: &mut dyn FnMut(&str) -> Result<RigNames, String>,
 ) -> Result<Vec<Measurement>, String> {
+    // Spreadsheets save UTF-8 with a byte-order mark, and may quote every cell.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let unquote = |c: &str| -> String {
+        let c = c.trim();
+        c.strip_prefix('"')
+            .and_then(|c| c.strip_suffix('"'))
+            .unwrap_or(c)
+            .trim()
+            .to_string()
+    };
     let mut lines = text
         .lines()
         .enumerate()
@@ -445,7 +489,16 @@ pub fn read_measurements(
     let (_, header) = lines.next().ok_or_else(|| {
         format!("{file}: empty file (a header rig,variety,...,quantity,mean,sd,n is needed)")
     })?;
-    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+    let cols: Vec<String> = header.split(',').map(unquote).collect();
+    for (k, c) in cols.iter().enumerate() {
+        if let Some(first) = cols[..k].iter().position(|d| d == c) {
+            return Err(format!(
+                "{file}: line 1, column {}: {c:?} repeats column {} (one column per name)",
+                k + 1,
+                first + 1
+            ));
+        }
+    }
     for need in ["rig", "variety", "quantity", "mean", "sd", "n"] {
         if !cols.iter().any(|c| c == need) {
             return Err(format!(
@@ -460,7 +513,8 @@ pub fn read_measurements(
     let mut out: Vec<Measurement> = Vec::new();
     for (i, l) in lines {
         let line = i + 1;
-        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        let owned: Vec<String> = l.split(',').map(unquote).collect();
+        let cells: Vec<&str> = owned.iter().map(String::as_str).collect();
         if cells.len() != cols.len() {
             return Err(format!(
                 "{file}: line {line}: {} cells, the header has {}",
@@ -529,9 +583,10 @@ pub fn read_measurements(
                 idx("sd").unwrap_or(0) + 1
             ));
         }
-        if n < 1.0 {
+        if n < 1.0 || n.fract() != 0.0 {
             return Err(format!(
-                "{file}: line {line}, column {} (n): {n} must be at least 1",
+                "{file}: line {line}, column {} (n): {n} is not a count of measurements (valid: \
+                 a whole number, at least 1)",
                 idx("n").unwrap_or(0) + 1
             ));
         }
@@ -578,6 +633,19 @@ pub fn read_measurements(
     }
     if out.is_empty() {
         return Err(format!("{file}: no measurement rows"));
+    }
+    // A column left empty on every row is checked nowhere above, and a misspelt condition
+    // would then be ignored.
+    for (k, c) in cols.iter().enumerate() {
+        if !fixed.contains(&c.as_str()) && !rigs.values().any(|(params, _)| params.contains(c)) {
+            let all: Vec<String> = rigs.values().flat_map(|(p, _)| p.clone()).collect();
+            return Err(format!(
+                "{file}: line 1, column {} ({c}): not a parameter of {} ({})",
+                k + 1,
+                rigs.keys().cloned().collect::<Vec<_>>().join(" or "),
+                closest_and_valid(c, &all)
+            ));
+        }
     }
     Ok(out)
 }
@@ -773,7 +841,7 @@ pub fn read_model(path: &Path) -> Result<Model, String> {
 }
 
 pub(crate) fn plots(c: &Comparison, dir: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    crate::files::make_dir(dir)?;
     let pts: Vec<(f64, f64, f64)> = c
         .rows
         .iter()
@@ -842,6 +910,9 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         Some(p) => read_model(p)?,
         None => Model::default(),
     };
+    if let Some(dir) = &a.plot {
+        crate::files::make_dir(dir).map_err(|e| format!("--plot {e}"))?;
+    }
     let c = compare(&meas, &model, &a.store, a.jobs)?;
     if let Some(dir) = &a.plot {
         plots(&c, dir)?;

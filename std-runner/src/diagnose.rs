@@ -246,7 +246,8 @@ pub struct DiagnoseArgs {
     #[arg(long, default_value = "target/compare-store")]
     pub store: PathBuf,
     /// Simulations at a time.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     pub jobs: usize,
 }
 
@@ -1105,6 +1106,20 @@ pub fn diagnose(
             ));
         }
     }
+    // Checked before the first simulation: a misspelt key would otherwise surface only after
+    // the base runs, or never when the model already agrees.
+    let mut rigs: Vec<&str> = meas.iter().map(|m| m.rig.as_str()).collect();
+    rigs.sort_unstable();
+    rigs.dedup();
+    for rig in rigs {
+        let keys = crate::doe_cli::rig_info(rig)?.keys();
+        if let Some(k) = a.retune.iter().find(|k| !keys.contains(k)) {
+            return Err(format!(
+                "--retune: {k:?} is not a parameter of {rig} ({})",
+                crate::doe_cli::closest_and_valid(k, &keys)
+            ));
+        }
+    }
     let mut ctx = Ctx {
         meas,
         store: &a.store,
@@ -1468,6 +1483,9 @@ fn write_model(path: &Path, m: &Model, header: &str) -> Result<(), String> {
 pub fn diagnose_cmd(a: DiagnoseArgs) -> Result<ExitCode, String> {
     let meas = compare::load_measurements(&a.measurements)?;
     let model = load_model(&a.model)?;
+    if let Some(path) = &a.apply {
+        crate::files::check_writable(path).map_err(|e| format!("--apply {e}"))?;
+    }
     let d = diagnose(&meas, &model, &a)?;
     if let Some(path) = &a.apply {
         let (m, what) = d.applied(&model);
@@ -1516,7 +1534,7 @@ pub struct ImproveArgs {
 pub fn improve_cmd(a: ImproveArgs) -> Result<ExitCode, String> {
     let meas = compare::load_measurements(&a.diagnose.measurements)?;
     let mut model = load_model(&a.diagnose.model)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    crate::files::make_dir(&a.out).map_err(|e| format!("--out {e}"))?;
     let mut steps: Vec<Value> = Vec::new();
     let mut errs: Vec<(f64, f64, f64)> = Vec::new();
     for step in 0..=a.steps {
@@ -1608,7 +1626,7 @@ pub struct SynthArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Replicates (seeds) per condition; the measured sd is theirs, `n` their count.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=1000))]
     pub replicates: u64,
     /// The first run seed (keep it apart from the seeds a diagnosis runs, 1, 2, 3, ...).
     #[arg(long, default_value_t = 1001)]
@@ -1627,7 +1645,8 @@ pub struct SynthArgs {
     #[arg(long, default_value = "target/compare-store")]
     pub store: PathBuf,
     /// Simulations at a time.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     pub jobs: usize,
 }
 
@@ -1665,8 +1684,20 @@ pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
     if !(0.0..=100.0).contains(&a.noise_pct) {
         return Err(format!("--noise-pct {}: valid 0 to 100", a.noise_pct));
     }
+    if a.first_seed.checked_add(a.replicates - 1).is_none() {
+        return Err(format!(
+            "--first-seed {}: with --replicates {} the seeds would pass {} (valid: at most {})",
+            a.first_seed,
+            a.replicates,
+            u64::MAX,
+            u64::MAX - (a.replicates - 1)
+        ));
+    }
     let meas = compare::load_measurements(&a.template)?;
     let mut model = load_model(&a.model)?;
+    if let Some(path) = &a.out {
+        crate::files::check_writable(path).map_err(|e| format!("--out {e}"))?;
+    }
     model.replicates = Some(a.replicates);
     model.first_seed = Some(a.first_seed);
     let p = compare::predict(&meas, &model, &a.store, a.jobs)?;

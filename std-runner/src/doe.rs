@@ -327,7 +327,8 @@ impl fmt::Display for DoeError {
                 text,
             } => write!(
                 f,
-                "line {line}, column {column} ({name}): '{text}' is not a finite number"
+                "line {line}, column {column} ({name}): '{text}' is not a finite number of at \
+                 most {MAX_CELL:e} in size (the analysis squares it)"
             ),
             Self::NonFiniteValue { name, row } => write!(
                 f,
@@ -735,6 +736,10 @@ fn unquote(cell: &str) -> &str {
         .map_or(cell, str::trim)
 }
 
+/// The largest cell a results table takes: sums of squares of larger ones overflow a 64-bit float
+/// (whose largest is 1.8e308) and would read as a constant response.
+pub const MAX_CELL: f64 = 1e150;
+
 /// Parses one numeric cell, accepting the Unicode minus sign.
 fn parse_cell(cell: &str, line: usize, column: usize, name: &str) -> Result<f64, DoeError> {
     if cell.is_empty() {
@@ -753,7 +758,7 @@ fn parse_cell(cell: &str, line: usize, column: usize, name: &str) -> Result<f64,
             name: name.to_string(),
             text: cell.to_string(),
         })?;
-    if !value.is_finite() {
+    if !value.is_finite() || value.abs() > MAX_CELL {
         return Err(DoeError::NonFiniteCell {
             line,
             column,
@@ -2383,7 +2388,15 @@ mod tests {
         let nan = "run,A,Y\n1,1,NaN\n";
         assert_eq!(
             read_results_csv(nan).unwrap_err().to_string(),
-            "line 2, column 3 (Y): 'NaN' is not a finite number"
+            "line 2, column 3 (Y): 'NaN' is not a finite number of at most 1e150 in size (the \
+             analysis squares it)"
+        );
+        // 1e200 is finite, but its square is not: a sum of squares would read as a constant.
+        assert!(
+            read_results_csv("run,A,Y\n1,1,1e200\n")
+                .unwrap_err()
+                .to_string()
+                .contains("'1e200' is not a finite number of at most 1e150")
         );
         let inf = "A,Y\n1,2\n-1,inf\n";
         assert!(matches!(

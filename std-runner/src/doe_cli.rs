@@ -99,7 +99,8 @@ pub struct SteepestArgs {
     #[arg(long, default_value_t = 0.05)]
     pub alpha: f64,
     /// Points on the path (the key factor crosses its whole range in equal steps).
-    #[arg(long, default_value_t = 5, value_name = "N")]
+    #[arg(long, default_value_t = 5, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..=1000))]
     pub points: usize,
     /// Evaluate a finished path instead: its results CSV (factor columns and the response).
     /// Needs --response Y and --target T.
@@ -120,7 +121,8 @@ pub struct BbdArgs {
     #[arg(long, value_name = "FACTORS.toml")]
     pub factors: PathBuf,
     /// Centre runs.
-    #[arg(long, default_value_t = 3, value_name = "N")]
+    #[arg(long, default_value_t = 3, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(..=1000))]
     pub centre: usize,
     /// Running the design as a campaign.
     #[command(flatten)]
@@ -134,7 +136,8 @@ pub struct CcdArgs {
     #[arg(long, value_name = "FACTORS.toml")]
     pub factors: PathBuf,
     /// Centre runs.
-    #[arg(long, default_value_t = 3, value_name = "N")]
+    #[arg(long, default_value_t = 3, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(..=1000))]
     pub centre: usize,
     /// Axial distance: rotatable ((2^k)^(1/4), beyond low and high) or face (on the faces).
     #[arg(long, value_enum, default_value_t = CcdAlphaArg::Rotatable)]
@@ -177,7 +180,8 @@ pub struct CampaignArgs {
     #[arg(long, value_name = "P", default_value = "fast", value_parser = ["fast", "paper"])]
     pub profile: String,
     /// Replicates of every design run; replicate r runs with --seed r.
-    #[arg(long, value_name = "R", default_value_t = 3)]
+    #[arg(long, value_name = "R", default_value_t = 3,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub replicates: usize,
     /// Cases run at the same time.
     #[arg(long, value_name = "J", default_value_t = 2)]
@@ -361,7 +365,7 @@ fn parse_factors(text: &str, file: &str) -> Result<Vec<FactorSpec>, String> {
         }
         if let Some(first) = factors.iter().find(|f| f.name == *n) {
             return Err(format!(
-                "{}: name = {n:?} appears twice (first on line {}): factor names must be distinct",
+                "{}: name = {n:?} appears twice (first in the [[factor]] on line {}): factor names must be distinct",
                 at(name.span()),
                 first.line
             ));
@@ -379,6 +383,14 @@ fn parse_factors(text: &str, file: &str) -> Result<Vec<FactorSpec>, String> {
         if lo >= hi {
             return Err(format!(
                 "{}: factor '{n}': low = {lo} must be below high = {hi}",
+                at(low.span())
+            ));
+        }
+        // Designs code the range as (x - centre) / half-width; an infinite width has no code.
+        if !(hi - lo).is_finite() {
+            return Err(format!(
+                "{}: factor '{n}': high - low = {hi:e} - {lo:e} overflows a 64-bit float (valid: \
+                 a finite width, below 1.8e308)",
                 at(low.span())
             ));
         }
@@ -946,6 +958,12 @@ fn read_results(path: &Path) -> Result<ResultsTable, String> {
 pub fn anova(a: AnovaArgs) -> Result<ExitCode, String> {
     let file = a.results.display().to_string();
     let table = read_results(&a.results)?;
+    if is_bookkeeping(&a.response) {
+        return Err(format!(
+            "{file}: --response {}: run, seed and replicate are bookkeeping columns, not responses",
+            a.response
+        ));
+    }
     if table.column_index(&a.response).is_none() {
         return Err(format!(
             "{file}: --response {}: there is no such column; the columns are: {}",
@@ -1786,6 +1804,17 @@ fn case_run(path: &Path) -> Result<ExitCode, String> {
         _ => cases_dir.join(".."),
     };
     let results_dir = store.join("results");
+    // A list would make `chufa run` sweep and write a sweep's JSON as this one case's result.
+    if let Some(s) = case
+        .set
+        .iter()
+        .find(|s| s.split_once('=').is_none_or(|(_, v)| v.contains(',')))
+    {
+        return Err(format!(
+            "{file}: set {s:?}: a case takes one KEY=VALUE per parameter (value lists are sweeps \
+             of `chufa run`)"
+        ));
+    }
 
     let exe = chufa_exe()?;
     let mut cmd = Command::new(exe);
@@ -2150,6 +2179,29 @@ fn validate_campaign(
     }
     if c.jobs == 0 {
         return Err("--jobs 0: at least one case must run at a time".to_string());
+    }
+    // As `chufa run` would refuse every case, but before a dry run lists them.
+    if let Some(n) = c.spheres
+        && let Some(v) = chufa_seeds::by_key(&c.variety)
+        && n != 1
+        && !v.paper_sphere_counts().contains(&n)
+    {
+        let counts: Vec<String> = v
+            .paper_sphere_counts()
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        return Err(format!(
+            "--spheres {n}: {} has no {n}-sphere model (valid: 1, the equivalent sphere, or {})",
+            v.name(),
+            counts.join(", ")
+        ));
+    }
+    if let Some(store) = c.store.as_deref().filter(|s| s.exists() && !s.is_dir()) {
+        return Err(format!(
+            "--store {}: is a file, not a folder",
+            store.display()
+        ));
     }
     Ok(fixed)
 }
@@ -2698,6 +2750,44 @@ mod tests {
     }
 
     #[test]
+    fn a_case_file_with_a_value_list_is_refused_before_it_runs() {
+        // A list would make `chufa run` sweep and store a sweep's JSON as one case's result.
+        let dir = std::env::temp_dir().join(format!("chufa-case-list-{}", std::process::id()));
+        let cases = dir.join("cases");
+        std::fs::create_dir_all(&cases).unwrap();
+        let case = Case {
+            rig: "free-fall".to_string(),
+            variety: "jinong1".to_string(),
+            spheres: 1,
+            profile: "fast".to_string(),
+            seed: 1,
+            set: vec!["drop_height_mm=100,200".to_string()],
+        };
+        let path = cases.join(format!("{}.json", case.hash()));
+        std::fs::write(&path, case.canonical()).unwrap();
+        let e = case_run(&path).unwrap_err();
+        assert!(
+            e.contains("a case takes one KEY=VALUE per parameter"),
+            "{e}"
+        );
+        assert!(!dir.join("results").exists(), "nothing ran");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_factor_range_wider_than_a_float_is_refused() {
+        let e = parse_factors(
+            "[[factor]]\nname = \"a\"\nlow = -1e308\nhigh = 1e308\n",
+            "f.toml",
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("line 3") && e.contains("overflows a 64-bit float"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn factors_file_reads_and_errors_name_line_and_field() {
         let good = "[[factor]]\nname = \"A\"\nlow = 1\nhigh = 2.5\nunit = \"mm\"\n\n[[factor]]\nname = \"B\"\nlow = 0.1\nhigh = 0.2\n";
         let factors = parse_factors(good, "f.toml").unwrap();
@@ -2865,7 +2955,27 @@ pub fn run_cases(
         hashes.len(),
     )?;
     if let Some(f) = report.refused {
-        return Err(format!("case {} was refused: {}", f.hash, f.stderr));
+        // Name the case by what it runs: the caller's rows and model made it, not its hash.
+        let what = hashes.iter().position(|h| *h == f.hash).map_or_else(
+            || f.hash.clone(),
+            |i| {
+                let s = &specs[i];
+                format!(
+                    "{} of {} with {} sphere(s), {} profile, seed {}, {}",
+                    s.rig,
+                    s.variety,
+                    s.spheres,
+                    s.profile,
+                    s.seed,
+                    if s.set.is_empty() {
+                        "no --set".to_string()
+                    } else {
+                        format!("--set {}", s.set.join(" "))
+                    }
+                )
+            },
+        );
+        return Err(format!("the case {what} was refused: {}", f.stderr));
     }
     if report.interrupted {
         return Err("interrupted".into());

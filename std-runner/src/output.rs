@@ -62,7 +62,7 @@ impl RunFiles {
         vtk: Every,
         series: Every,
     ) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        crate::files::make_dir(dir).map_err(std::io::Error::other)?;
         let mut columns = vec![("time_s", "s")];
         columns.extend(rig.series().iter().map(|o| (o.key, o.unit)));
         Ok(RunFiles {

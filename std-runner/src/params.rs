@@ -57,6 +57,18 @@ pub enum Param {
     Default,
 }
 
+/// A number as an error message shows it: as parsed (-5e6 reads -5000000), unless that is
+/// long (1e300's 301 digits) or overflowed (1e400 parses to inf), when it is shown as typed.
+fn shown(x: f64, text: &str) -> String {
+    let parsed = x.to_string();
+    let typed = text.trim();
+    if parsed.len() > 24 || (x.is_infinite() && !typed.to_ascii_lowercase().contains("inf")) {
+        typed.to_string()
+    } else {
+        parsed
+    }
+}
+
 impl Spec {
     /// The range as a user reads it.
     pub fn range(&self) -> String {
@@ -67,14 +79,19 @@ impl Spec {
                 max,
                 open_max,
             } => {
+                // 1e12 reads better than thirteen digits.
+                let short = |x: f64| {
+                    let d = x.to_string();
+                    if d.len() > 8 { format!("{x:e}") } else { d }
+                };
                 let hi = if max.is_infinite() {
                     "inf)".to_string()
                 } else if open_max {
-                    format!("{max})")
+                    format!("{})", short(max))
                 } else {
-                    format!("{max}]")
+                    format!("{}]", short(max))
                 };
-                format!("{}{min}, {hi}", if open_min { "(" } else { "[" })
+                format!("{}{}, {hi}", if open_min { "(" } else { "[" }, short(min))
             }
             Kind::Choice(c) => c.join(" | "),
             Kind::Count { min, max } => format!("whole number in [{min}, {max}]"),
@@ -122,8 +139,9 @@ impl Spec {
                 let high_ok = if open_max { x < max } else { x <= max };
                 if !(x.is_finite() && low_ok && high_ok) {
                     return Err(format!(
-                        "{} = {x} is outside the valid range {} {}",
+                        "{} = {} is outside the valid range {} {}",
                         self.key,
+                        shown(x, text),
                         self.range(),
                         self.unit
                     ));

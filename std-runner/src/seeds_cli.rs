@@ -150,7 +150,7 @@ pub fn build_shape(
             let b = chufa_seeds::PaperFilling { plan };
             if !b.sphere_counts().contains(&n) {
                 return Err(format!(
-                    "spheres = {n} is not a count of the paper's models for {} (valid: {}; --builder greedy takes 1..=16)",
+                    "spheres = {n} is not a count of the paper's models for {} (valid: {})",
                     v.name(),
                     plan.counts
                         .iter()

@@ -27,7 +27,8 @@ pub struct ValidateArgs {
     #[arg(long, default_value = "docs/validation.md")]
     pub out: PathBuf,
     /// Cases at a time.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     pub jobs: usize,
     /// Seeds per point (at least 1; 3 gives a mean ± sd).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]

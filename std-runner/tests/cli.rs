@@ -572,7 +572,34 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
         ),
         (
             vec!["run", "bulk-density", "--set", "box_height_mm=15"],
-            "box size (smallest side, mm) = 15",
+            "box size (smallest side, mm) = 15 is outside the valid range at least four seed reaches (about 24 mm for the tiger nuts), at most 500 mm (set by box_length_mm and box_height_mm)",
+        ),
+        // 50 and 50.0 are one case; a number is shown as typed when its digits would run on.
+        (
+            vec!["run", "free-fall", "--set", "drop_height_mm=50,50.0"],
+            "the value 50.0 is listed twice (as 50)",
+        ),
+        (
+            vec!["run", "free-fall", "--set", "drop_height_mm=1e400"],
+            "drop_height_mm = 1e400 is outside the valid range (0, 5000] mm",
+        ),
+        // Moduli beyond foam and diamond give absurd time steps; a shear slower than 1e-4 m/s
+        // would never end.
+        (
+            vec!["run", "free-fall", "--set", "seed.youngs_modulus_pa=1e300"],
+            "seed.youngs_modulus_pa = 1e300 is outside the valid range [10000, 1e12] Pa",
+        ),
+        (
+            vec!["run", "direct-shear", "--set", "shear_speed_m_s=1e-300"],
+            "shear_speed_m_s = 1e-300 is outside the valid range [0.0001, 1] m/s",
+        ),
+        (
+            vec!["run", "--spheres", "6"],
+            "(valid: 7, 9, 11); 1 gives the equivalent sphere",
+        ),
+        (
+            vec!["bench", "--trace-every", "999"],
+            "--trace-every 999: valid a multiple of 1000",
         ),
         (
             vec!["run", "pile", "--set", "baffle_speed_m_s=0"],
@@ -845,4 +872,37 @@ fn direct_shears_at_other_normal_stresses_share_one_pour_to_the_bit() {
     assert_eq!(repoured["pour_reused"], false);
     assert_eq!(repoured["outputs"], fresh["outputs"]);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_sweep_over_a_word_writes_the_words_and_plots_by_case() {
+    // plate=steel,pmma sweeps a word: sweep.csv once had NaN in its first column, and the plot
+    // NaN coordinates.
+    let d = std::env::temp_dir().join(format!("chufa-word-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    let out = chufa()
+        .args(["run", "free-fall", "--set", "plate=steel,pmma", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    let firsts: Vec<&str> = csv
+        .lines()
+        .map(|l| l.split(',').next().unwrap_or(""))
+        .collect();
+    assert_eq!(firsts, ["plate", "steel", "pmma"], "{csv}");
+    // Both plates' restitutions are recovered, so both rows hold numbers.
+    assert!(!csv.contains("NaN"), "{csv}");
+    let svg = std::fs::read_to_string(d.join("sweep.svg")).unwrap();
+    assert!(!svg.contains("NaN"), "no NaN coordinate");
+    assert!(
+        svg.contains("plate (case 1, 2, ...: steel, pmma)"),
+        "the axis names the cases"
+    );
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -146,7 +146,25 @@ fn bad_measurement_files_name_line_and_column() {
         ),
         (
             "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.1,0\n",
-            "(n): 0 must be at least 1",
+            "(n): 0 is not a count of measurements (valid: a whole number, at least 1)",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.1,2.5\n",
+            "(n): 2.5 is not a count",
+        ),
+        (
+            "rig,variety,quantity,mean,sd,mean,n\nfree-fall,jinong1,restitution,0.6,0.1,0.7,3\n",
+            "line 1, column 6: \"mean\" repeats column 4",
+        ),
+        // A misspelt condition left empty on every row would otherwise be ignored.
+        (
+            "rig,variety,drop_hieght_mm,quantity,mean,sd,n\nfree-fall,jinong1,,restitution,0.6,0.1,3\n",
+            "column 3 (drop_hieght_mm): not a parameter of free-fall (closest: drop_height_mm",
+        ),
+        // A spreadsheet's byte-order mark and quotes are read through: the error is the sd's.
+        (
+            "\u{feff}\"rig\",\"variety\",quantity,mean,sd,n\n\"free-fall\",jinong1,restitution,0.6,0,3\n",
+            "line 2, column 5 (sd): 0 must be above 0",
         ),
         (
             "rig,variety,quantity,mean,sd,n\nfree-fall,jinong1,restitution,0.6,0.1,3\nfree-fall,jinong1,restitution,0.7,0.1,3\n",
@@ -164,5 +182,161 @@ fn bad_measurement_files_name_line_and_column() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "{needle:?} not in {err}");
     }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
+    // Each of these once panicked (capacity overflow), ran for nothing, or failed only after
+    // every simulation had run; each is now refused up front with the field and its range.
+    let d = scratch("refused");
+    let meas = d.join("m.csv");
+    std::fs::write(
+        &meas,
+        "rig,variety,spheres,quantity,mean,sd,n\nfree-fall,jinong1,1,restitution,0.65,0.01,5\n",
+    )
+    .unwrap();
+    let model = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let huge = model("huge.toml", "replicates = 4000000000000000000\n");
+    let wrap = model(
+        "wrap.toml",
+        "replicates = 3\nfirst_seed = 18446744073709551615\n",
+    );
+    let slow = model("slow.toml", "profile = \"slow\"\n");
+    let nine = model("nine.toml", "[spheres_by_variety]\njinong9 = 9\n");
+    let a_file = model("afile", "");
+    let factors = model(
+        "f.toml",
+        "[[factor]]\nname = \"drop_height_mm\"\nlow = 100\nhigh = 200\n\
+         [[factor]]\nname = \"seed_plate.restitution\"\nlow = 0.3\nhigh = 0.6\n",
+    );
+    let results = model(
+        "r.csv",
+        "run,a,b,y\n1,-1,-1,1\n2,1,-1,2\n3,-1,1,1e200\n4,1,1,3\n",
+    );
+    let tame = model(
+        "t.csv",
+        "run,a,b,y\n1,-1,-1,1\n2,1,-1,2\n3,-1,1,4\n4,1,1,3\n",
+    );
+    let m = meas.to_string_lossy().into_owned();
+    let store = d.join("store").to_string_lossy().into_owned();
+    let no_dir = d.join("no/such/out.csv").to_string_lossy().into_owned();
+    let here = d.to_string_lossy().into_owned();
+    for (args, needle) in [
+        (
+            vec!["compare", &m, "--model", &huge],
+            "replicates = 4000000000000000000: valid 1 to 1000",
+        ),
+        (
+            vec!["compare", &m, "--model", &wrap],
+            "first_seed = 18446744073709551615: with replicates = 3 the seeds would pass",
+        ),
+        (
+            vec!["compare", &m, "--model", &slow],
+            "profile = \"slow\" is not a profile (valid: fast, paper)",
+        ),
+        (
+            vec!["diagnose", &m, "--model", &nine],
+            "spheres_by_variety: \"jinong9\" is not a variety",
+        ),
+        (vec!["compare", &m, "--jobs", "0"], "'--jobs <JOBS>'"),
+        (
+            vec!["synth", &m, "--replicates", "4000000000000000000"],
+            "'--replicates <REPLICATES>'",
+        ),
+        (
+            vec!["synth", &m, "--first-seed", "18446744073709551615"],
+            "--first-seed 18446744073709551615: with --replicates 4",
+        ),
+        (
+            vec!["diagnose", &m, "--retune", "bogus"],
+            "--retune: \"bogus\" is not a parameter of free-fall",
+        ),
+        (
+            vec!["compare", &m, "--plot", &a_file],
+            "is a file, not a folder",
+        ),
+        (
+            vec!["diagnose", &m, "--apply", &here],
+            "is a folder, not a file",
+        ),
+        (vec!["synth", &m, "--out", &no_dir], "cannot write into"),
+        (
+            vec![
+                "doe",
+                "bbd",
+                "--factors",
+                &factors,
+                "--centre",
+                "100000000000",
+            ],
+            "'--centre <N>'",
+        ),
+        (
+            vec![
+                "doe",
+                "ccd",
+                "--factors",
+                &factors,
+                "--alpha",
+                "face",
+                "--run",
+                "--rig",
+                "free-fall",
+                "--store",
+                &store,
+                "--dry-run",
+                "--spheres",
+                "6",
+            ],
+            "--spheres 6: Jinong 1 has no 6-sphere model",
+        ),
+        (
+            vec![
+                "doe",
+                "ccd",
+                "--factors",
+                &factors,
+                "--alpha",
+                "face",
+                "--run",
+                "--rig",
+                "free-fall",
+                "--store",
+                &a_file,
+                "--dry-run",
+            ],
+            "is a file, not a folder",
+        ),
+        (
+            vec!["anova", &results, "--response", "y"],
+            "'1e200' is not a finite number of at most 1e150 in size",
+        ),
+        (
+            vec!["anova", &tame, "--response", "run"],
+            "bookkeeping columns, not responses",
+        ),
+    ] {
+        let out = chufa()
+            .args(&args)
+            .args(if ["compare", "diagnose", "synth"].contains(&args[0]) {
+                vec!["--store", store.as_str()]
+            } else {
+                vec![]
+            })
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {needle:?} not in {err}");
+    }
+    assert!(
+        !std::path::Path::new(&store).join("results").exists(),
+        "no simulation ran"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
