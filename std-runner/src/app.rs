@@ -728,7 +728,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "g",
         default: "auto",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is the output sample_mass_g, and the resolved parameter is the mass requested for the pour, before the strike)",
+        doc: "mass of seeds poured in (auto: fill the box to its rim and strike off the seeds whose centre lies above it, as the paper's box was filled and smoothed; the mass left is the output sample_mass_g, and the resolved parameter is the mass requested for the pour, before the strike; the rig takes ten mean seeds to three box volumes of solid seed, 4.9 to 241 g for Jinong 1)",
     },
     Spec {
         key: "max_rolling_creep",

@@ -377,8 +377,21 @@ pub fn predict(
             specs.push(case_spec(m, model, &profile, seed));
         }
     }
-    let results = run_cases(store, &specs, jobs)?;
+    // Rows that differ only in spelling a default (200 against an empty cell) run the same case:
+    // the same quantity twice is a repeated row, which the CSV check cannot see.
     let r = seeds.len();
+    let mut seen: BTreeMap<(String, &str), usize> = BTreeMap::new();
+    for (i, m) in meas.iter().enumerate() {
+        let key = (specs[i * r].hash(), m.quantity.as_str());
+        if let Some(first) = seen.insert(key, m.line) {
+            return Err(format!(
+                "line {} measures what line {first} measures: the same {} case (a condition left \
+                 empty runs at its default) and quantity {}",
+                m.line, m.rig, m.quantity
+            ));
+        }
+    }
+    let results = run_cases(store, &specs, jobs)?;
     Ok(meas
         .iter()
         .enumerate()

@@ -2899,6 +2899,22 @@ pub struct CaseSpec {
     pub set: Vec<String>,
 }
 
+impl CaseSpec {
+    /// The case's hash in a store: one run spelled two ways (a default given or left out)
+    /// hashes alike.
+    pub fn hash(&self) -> String {
+        Case::new(
+            &self.rig,
+            &self.variety,
+            self.spheres,
+            &self.profile,
+            self.seed,
+            &self.set,
+        )
+        .hash()
+    }
+}
+
 /// Run `specs` through the store at `store` (cached; `jobs` at a time) and return each one's
 /// result (the JSON `chufa run --json` prints), `None` for a case that failed (its message went
 /// to stderr). A case refused as bad input stops everything with its message.

@@ -222,6 +222,13 @@ fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
         "t.csv",
         "run,a,b,y\n1,-1,-1,1\n2,1,-1,2\n3,-1,1,4\n4,1,1,3\n",
     );
+    // 100 mm is free fall's default drop height: the second row repeats the first.
+    let twice = model(
+        "twice.csv",
+        "rig,variety,spheres,drop_height_mm,quantity,mean,sd,n\n\
+         free-fall,jinong1,1,,restitution,0.65,0.01,5\n\
+         free-fall,jinong1,1,100,restitution,0.66,0.01,5\n",
+    );
     let m = meas.to_string_lossy().into_owned();
     let store = d.join("store").to_string_lossy().into_owned();
     let no_dir = d.join("no/such/out.csv").to_string_lossy().into_owned();
@@ -244,6 +251,10 @@ fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
             "spheres_by_variety: \"jinong9\" is not a variety",
         ),
         (vec!["compare", &m, "--jobs", "0"], "'--jobs <JOBS>'"),
+        (
+            vec!["compare", &twice],
+            "line 3 measures what line 2 measures: the same free-fall case",
+        ),
         (
             vec!["synth", &m, "--replicates", "4000000000000000000"],
             "'--replicates <REPLICATES>'",
