@@ -2727,16 +2727,21 @@ mod tests {
         assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
     }
 
-    #[test]
-    fn case_canonical_text_and_hash_are_stable() {
-        let case = Case {
+    /// A free fall of Jinong 1's equivalent sphere, seed 1, with `set`.
+    fn free_fall_case(set: &str) -> Case {
+        Case {
             rig: "free-fall".to_string(),
             variety: "jinong1".to_string(),
             spheres: 1,
             profile: "fast".to_string(),
             seed: 1,
-            set: vec!["drop_height_mm=50".to_string()],
-        };
+            set: vec![set.to_string()],
+        }
+    }
+
+    #[test]
+    fn case_canonical_text_and_hash_are_stable() {
+        let case = free_fall_case("drop_height_mm=50");
         let text = case.canonical();
         assert_eq!(
             text,
@@ -2755,14 +2760,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("chufa-case-list-{}", std::process::id()));
         let cases = dir.join("cases");
         std::fs::create_dir_all(&cases).unwrap();
-        let case = Case {
-            rig: "free-fall".to_string(),
-            variety: "jinong1".to_string(),
-            spheres: 1,
-            profile: "fast".to_string(),
-            seed: 1,
-            set: vec!["drop_height_mm=100,200".to_string()],
-        };
+        let case = free_fall_case("drop_height_mm=100,200");
         let path = cases.join(format!("{}.json", case.hash()));
         std::fs::write(&path, case.canonical()).unwrap();
         let e = case_run(&path).unwrap_err();

@@ -4,8 +4,8 @@
 use std::io::Write;
 use std::path::Path;
 
-/// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// The hidden file beside `path` that a write goes through first (`kind`: tmp or probe).
+fn beside(path: &Path, kind: &str) -> std::io::Result<std::path::PathBuf> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -13,11 +13,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path
         .file_name()
         .ok_or_else(|| std::io::Error::other("path has no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
+    Ok(dir.join(format!(
+        ".{}.{kind}{}",
         name.to_string_lossy(),
         std::process::id()
-    ));
+    )))
+}
+
+/// Write `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = beside(path, "tmp")?;
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -53,19 +58,9 @@ pub fn check_writable(path: &Path) -> Result<(), String> {
     if path.is_dir() {
         return Err(format!("{}: is a folder, not a file", path.display()));
     }
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("{}: has no file name", path.display()))?;
-    let probe = dir.join(format!(
-        ".{}.probe{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let probe = beside(path, "probe").map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::File::create(&probe).map_err(|e| {
+        let dir = probe.parent().unwrap_or(Path::new("."));
         format!(
             "{}: cannot write into {}: {e}",
             path.display(),

@@ -233,6 +233,18 @@ fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
     let store = d.join("store").to_string_lossy().into_owned();
     let no_dir = d.join("no/such/out.csv").to_string_lossy().into_owned();
     let here = d.to_string_lossy().into_owned();
+    let dry_run = [
+        "doe",
+        "ccd",
+        "--factors",
+        &factors,
+        "--alpha",
+        "face",
+        "--run",
+        "--rig",
+        "free-fall",
+        "--dry-run",
+    ];
     for (args, needle) in [
         (
             vec!["compare", &m, "--model", &huge],
@@ -288,39 +300,11 @@ fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
             "'--centre <N>'",
         ),
         (
-            vec![
-                "doe",
-                "ccd",
-                "--factors",
-                &factors,
-                "--alpha",
-                "face",
-                "--run",
-                "--rig",
-                "free-fall",
-                "--store",
-                &store,
-                "--dry-run",
-                "--spheres",
-                "6",
-            ],
+            [&dry_run[..], &["--store", &store, "--spheres", "6"]].concat(),
             "--spheres 6: Jinong 1 has no 6-sphere model",
         ),
         (
-            vec![
-                "doe",
-                "ccd",
-                "--factors",
-                &factors,
-                "--alpha",
-                "face",
-                "--run",
-                "--rig",
-                "free-fall",
-                "--store",
-                &a_file,
-                "--dry-run",
-            ],
+            [&dry_run[..], &["--store", &a_file]].concat(),
             "is a file, not a folder",
         ),
         (
