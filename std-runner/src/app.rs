@@ -370,6 +370,11 @@ const fn number(min: f64, open_min: bool, max: f64, open_max: bool) -> Kind {
     }
 }
 
+/// The smallest time step a rig takes, in s. 0.3 of the Rayleigh step of a 1 mm sphere of
+/// 1200 kg/m³ at the stiffest modulus allowed (1e12 Pa) is about 3e-8 s, so no stable run
+/// needs less; a step far below it (1e-300 was taken) only spent the run's step limit.
+const DT_MIN_S: f64 = 1e-10;
+
 /// The plate of the single-seed rigs.
 const PLATE: Spec = Spec {
     key: "plate",
@@ -384,7 +389,7 @@ const SEED_DT: Spec = Spec {
     key: "dt_s",
     unit: "s",
     default: "auto",
-    kind: number(0.0, true, 1e-3, false),
+    kind: number(DT_MIN_S, false, 1e-3, false),
     doc: "time step (auto: the profile's; must be below the Rayleigh time step)",
 };
 
@@ -518,7 +523,7 @@ const SEED_METER: &[Spec] = &[
         key: "dt_s",
         unit: "s",
         default: "auto",
-        kind: number(0.0, true, 1e-3, false),
+        kind: number(DT_MIN_S, false, 1e-3, false),
         doc: "time step (auto: paper 5e-7; fast 0.3 of the seed's Rayleigh step)",
     },
 ];
@@ -754,7 +759,7 @@ const BULK_DT: Spec = Spec {
     key: "dt_s",
     unit: "s",
     default: "auto",
-    kind: number(0.0, true, 1e-3, false),
+    kind: number(DT_MIN_S, false, 1e-3, false),
     doc: "time step (auto: paper 5e-7; fast 0.3 of the smallest sphere's Rayleigh step)",
 };
 

@@ -267,7 +267,9 @@ impl Model {
                 m.insert(key, *x);
             }
         }
-        m.iter().map(|(k, x)| format!("{k}={x}")).collect()
+        m.iter()
+            .map(|(k, x)| format!("{k}={}", number_text(*x)))
+            .collect()
     }
 
     /// Check the `VARIETY/KEY` prefixes name known varieties.
@@ -416,13 +418,26 @@ pub fn predict(
         .collect())
 }
 
+/// `x` as a `--set` value: the shorter of its plain (`50`, `0.25`) and exponent (`5e-7`,
+/// `1e300`) forms, the plain one on a tie, so that a tiny or huge number does not run to
+/// hundreds of digits in a case and its messages.
+pub(crate) fn number_text(x: f64) -> String {
+    let plain = x.to_string();
+    let short = format!("{x:?}");
+    if short.len() < plain.len() {
+        short
+    } else {
+        plain
+    }
+}
+
 /// The case `model` runs for measurement `m` with run seed `seed`: the model's settings for the
 /// row's variety, the row's conditions winning.
 fn case_spec(m: &Measurement, model: &Model, profile: &str, seed: u64) -> CaseSpec {
     let mut set = model.sets_for(&m.variety);
     for (k, v) in &m.conditions {
         set.retain(|s| !s.starts_with(&format!("{k}=")));
-        set.push(format!("{k}={v}"));
+        set.push(format!("{k}={}", number_text(*v)));
     }
     CaseSpec {
         rig: m.rig.clone(),
@@ -957,7 +972,7 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         let cond: Vec<String> = r
             .conditions
             .iter()
-            .map(|(k, v)| format!("{k}={v}"))
+            .map(|(k, v)| format!("{k}={}", number_text(*v)))
             .collect();
         let _ = writeln!(
             s,
@@ -1024,6 +1039,21 @@ pub(crate) mod tests {
     /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
     /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
     /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
+    #[test]
+    fn set_values_are_short_and_read_back_to_the_same_number() {
+        for (x, text) in [
+            (50.0, "50"),
+            (0.25, "0.25"),
+            (2.6e8, "260000000"),
+            (5e-7, "5e-7"),
+            (1e300, "1e300"),
+            (-1e-300, "-1e-300"),
+        ] {
+            assert_eq!(number_text(x), text);
+            assert_eq!(text.parse::<f64>().unwrap().to_bits(), x.to_bits());
+        }
+    }
+
     #[test]
     fn z_has_welch_degrees_of_freedom_and_a_t_p_value() {
         let m = |sd: f64, n: f64| row(30.0, sd, n);

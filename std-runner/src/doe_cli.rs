@@ -2928,6 +2928,7 @@ pub fn run_cases(
         std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
     }
     let mut hashes = Vec::with_capacity(specs.len());
+    let mut written = Vec::new();
     let mut labels: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
     for s in specs {
         let case = Case::new(&s.rig, &s.variety, s.spheres, &s.profile, s.seed, &s.set);
@@ -2936,6 +2937,7 @@ pub fn run_cases(
         if !path.exists() {
             crate::files::write_atomic(&path, case.canonical().as_bytes())
                 .map_err(|e| format!("{}: {e}", path.display()))?;
+            written.push((path, hash.clone()));
         }
         hashes.push(hash);
     }
@@ -2969,6 +2971,16 @@ pub fn run_cases(
         hashes.len(),
     )?;
     if let Some(f) = report.refused {
+        // The call stops here: case files it wrote for cases that never ran (the refused one,
+        // and its siblings, which are as bad) would describe nothing in the store. Earlier
+        // calls' files stay: they may describe other builds' results.
+        for (path, hash) in &written {
+            if !result_path(&results_dir, hash).exists()
+                && !failed_path(&results_dir, hash).exists()
+            {
+                let _ = std::fs::remove_file(path);
+            }
+        }
         // Name the case by what it runs: the caller's rows and model made it, not its hash.
         let what = hashes.iter().position(|h| *h == f.hash).map_or_else(
             || f.hash.clone(),

@@ -594,6 +594,10 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
             "shear_speed_m_s = 1e-300 is outside the valid range [0.0001, 1] m/s",
         ),
         (
+            vec!["run", "free-fall", "--set", "dt_s=1e-300"],
+            "dt_s = 1e-300 is outside the valid range [1e-10, 0.001] s",
+        ),
+        (
             vec!["run", "--spheres", "6"],
             "(valid: 7, 9, 11); 1 gives the equivalent sphere",
         ),

@@ -335,3 +335,37 @@ fn bad_models_counts_and_output_paths_are_refused_before_any_run() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_case_the_rig_refuses_is_named_by_what_it_runs_and_leaves_no_case_file() {
+    // The condition passes the measurement file's checks (a number) but not the rig's range;
+    // the case once printed it as 302 digits and left its case files in the store.
+    let d = scratch("rig-refuses");
+    let meas = d.join("m.csv");
+    std::fs::write(
+        &meas,
+        "rig,variety,spheres,dt_s,quantity,mean,sd,n\nfree-fall,jinong1,1,1e-300,restitution,0.65,0.01,5\n",
+    )
+    .unwrap();
+    let store = d.join("store");
+    let out = chufa()
+        .arg("compare")
+        .arg(&meas)
+        .arg("--store")
+        .arg(&store)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for needle in [
+        "free-fall of jinong1 with 1 sphere(s), fast profile, seed",
+        "--set dt_s=1e-300 was refused",
+        "dt_s = 1e-300 is outside the valid range [1e-10, 0.001] s",
+    ] {
+        assert!(err.contains(needle), "{needle:?} not in {err}");
+    }
+    let left = |sub: &str| std::fs::read_dir(store.join(sub)).map_or(0, Iterator::count);
+    assert_eq!(left("cases"), 0, "case files of cases that never ran");
+    assert_eq!(left("results"), 0, "a refused case has no result");
+    let _ = std::fs::remove_dir_all(&d);
+}
