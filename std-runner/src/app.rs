@@ -197,7 +197,7 @@ struct RunArgs {
     #[arg(long, default_value_t = 10, value_name = "N")]
     series_every: u64,
     /// ParaView frame every S seconds of simulated time instead of every N steps (EDEM's save
-    /// interval: the same frames for the fast and the paper profile, which takes 15-25x the steps).
+    /// interval: the same frames for the fast and the paper profile, which takes 18-40x the steps).
     #[arg(long, value_name = "S", conflicts_with = "vtk_every")]
     vtk_interval_s: Option<f64>,
     /// Series sample every S seconds of simulated time instead of every N steps.

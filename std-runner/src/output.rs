@@ -23,7 +23,7 @@ pub struct FilesState {
 /// How often a run records a series row or a ParaView frame.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Every {
-    /// Every N steps (0: never). The paper profile takes 15–25x the fast profile's steps, so
+    /// Every N steps (0: never). The paper profile takes 18–40x the fast profile's steps, so
     /// the same N gives it as many times the frames.
     Steps(u64),
     /// At the first step of every interval of this many simulated seconds (EDEM's save
