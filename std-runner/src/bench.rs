@@ -95,6 +95,8 @@ pub struct BenchReport {
     pub bytes_per_pair: usize,
     /// Bytes per body.
     pub bytes_per_body: usize,
+    /// Bytes per listed sphere–wall pair capacity (both lists).
+    pub bytes_per_wall_pair: usize,
 }
 
 fn new_world<'a>(storage: &'a mut HeapStorage, rig: &SettledBox) -> Result<World<'a>, BenchError> {
@@ -219,6 +221,7 @@ pub fn run(
             bytes_per_sphere: chufa_core::BYTES_PER_SPHERE,
             bytes_per_pair: chufa_core::BYTES_PER_PAIR,
             bytes_per_body: chufa_core::BYTES_PER_BODY,
+            bytes_per_wall_pair: chufa_core::BYTES_PER_WALL_PAIR,
         })
     })?;
     result.map_err(BenchError::Step)

@@ -19,8 +19,9 @@
 //!    then simulated): its χ² is a simulated one, never an extrapolation, and `--apply` writes
 //!    exactly that point, so `chufa compare` of the new model reruns nothing.
 //!
-//! Re-tuning the parameters the model already has (seed–seed friction, and the rolling friction
-//! when the model has it) is always a candidate. An effect is reported missing only if it beats
+//! Re-tuning the parameters the model already has (seed–seed friction, and every effect the
+//! model has switched on, such as its rolling friction or cohesion; not a measured property such
+//! as the size spread) is always a candidate. An effect is reported missing only if it beats
 //! re-tuning in a likelihood-ratio (Δχ²) test at 5 %: the measurement sds are known, so
 //! χ²_retune − χ²_retune+effect follows χ²(p) with p the effect's parameters when the effect is
 //! absent; χ²_effect (the effect alone, re-tuned parameters at base) bounds χ²_retune+effect
@@ -1417,11 +1418,25 @@ impl Diagnosis {
             self.chi2, self.rows, self.agreement_limit, self.rmse
         );
         if !self.present.is_empty() {
-            let _ = writeln!(
-                s,
-                "effects the model has (re-tuned): {}",
-                self.present.join(", ")
-            );
+            // A measured property (the size spread) is kept as it is, not re-tuned.
+            let tagged: Vec<String> = self
+                .present
+                .iter()
+                .map(|n| {
+                    let measured = EFFECTS
+                        .iter()
+                        .any(|e| e.name == n && e.presence == Presence::Measured);
+                    format!(
+                        "{n} ({})",
+                        if measured {
+                            "measured, kept"
+                        } else {
+                            "re-tuned"
+                        }
+                    )
+                })
+                .collect();
+            let _ = writeln!(s, "effects the model has: {}", tagged.join(", "));
         }
         if !self.candidates.is_empty() {
             let _ = writeln!(

@@ -85,7 +85,13 @@ fn bench_json_keys() {
         String::from_utf8_lossy(&out.stderr)
     );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in ["particle_steps_per_s", "contacts_per_particle", "threads"] {
+    for k in [
+        "particle_steps_per_s",
+        "contacts_per_particle",
+        "threads",
+        "memory_bytes",
+        "bytes_per_wall_pair",
+    ] {
         assert!(j[k].is_number(), "missing key {k}");
     }
     assert_eq!(j["threads"], 1);

@@ -11,7 +11,7 @@
 //!   (−9 %). `chufa population --generator relations` prints these.
 //! - [`Generator::Measured`] (default): a normal distribution with Table 2's means and sds. Table 2
 //!   holds no covariances and Table 3's R² belong to non-monotonic fits, not to linear correlations;
-//!   linearised at the mean width those fits imply correlations of −0.22 / −0.07 (Jinong 1),
+//!   linearised at the mean width those fits imply correlations of −0.22 / −0.06 (Jinong 1),
 //!   0.30 / 0.27 (Jinong 2) and 0.33 / 0.47 (Jinong 3) for length / thickness with width. The
 //!   default is therefore independent dimensions; [`Population::with_correlations`] sets others
 //!   (and [`Population::relation_correlations`] computes the implied ones).
@@ -241,7 +241,7 @@ pub enum MassModel {
     Ellipsoid,
     /// ρ × the ellipsoid × a shape factor f = TSW / (1000 ρ π/6 L̄ W̄ T̄) that reproduces the measured
     /// thousand-seed weight with the mean dimensions (Jinong 1: 0.874, Jinong 2: 0.958,
-    /// Jinong 3: 1.007). Real seeds are not full ellipsoids; Jinong 1's data disagree with
+    /// Jinong 3: 1.008). Real seeds are not full ellipsoids; Jinong 1's data disagree with
     /// themselves by 14 % otherwise.
     MatchMeasured,
 }

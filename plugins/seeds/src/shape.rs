@@ -207,7 +207,7 @@ impl Filling {
         per_chord: 2,
     };
     /// Jinong 2 (Figure 12): the width in four segments, chords parallel to z at x = ±a/2, the width
-    /// in seven parts on the major axis (x = ±5a/7), the hilum.
+    /// in seven parts on the major axis (the inner division points, x = ±a/7: see the module docs), the hilum.
     pub const JINONG2: Filling = Filling {
         centre: false,
         chords: ChordAxis::Z,
@@ -217,7 +217,7 @@ impl Filling {
         per_chord: 3,
     };
     /// Jinong 3 (Figure 13): chords parallel to z at the width's trisection points (x = ±a/3), the
-    /// width in five parts on the major axis (x = ±3a/5), the hilum.
+    /// width in five parts on the major axis (the inner division points, x = ±a/5), the hilum.
     pub const JINONG3: Filling = Filling {
         centre: false,
         chords: ChordAxis::Z,
