@@ -1036,9 +1036,6 @@ pub(crate) mod tests {
         }
     }
 
-    /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
-    /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
-    /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
     #[test]
     fn set_values_are_short_and_read_back_to_the_same_number() {
         for (x, text) in [
@@ -1054,6 +1051,9 @@ pub(crate) mod tests {
         }
     }
 
+    /// Welch–Satterthwaite by hand: sds 1 and 1, n = 8 and k = 4, give a = 1/8, b = 1/4 and
+    /// ν = (3/8)² / ((1/8)²/7 + (1/4)²/3) = 6.0968; the two-sided p at the tabulated t₀.₉₇₅
+    /// quantiles is 0.05 (5 dof: 2.5706; normal: 1.95996), to the tables' 4–5 digits.
     #[test]
     fn z_has_welch_degrees_of_freedom_and_a_t_p_value() {
         let m = |sd: f64, n: f64| row(30.0, sd, n);
