@@ -2937,7 +2937,7 @@ pub fn run_cases(
         if !path.exists() {
             crate::files::write_atomic(&path, case.canonical().as_bytes())
                 .map_err(|e| format!("{}: {e}", path.display()))?;
-            written.push((path, hash.clone()));
+            written.push(hash.clone());
         }
         hashes.push(hash);
     }
@@ -2974,11 +2974,11 @@ pub fn run_cases(
         // The call stops here: case files it wrote for cases that never ran (the refused one,
         // and its siblings, which are as bad) would describe nothing in the store. Earlier
         // calls' files stay: they may describe other builds' results.
-        for (path, hash) in &written {
+        for hash in &written {
             if !result_path(&results_dir, hash).exists()
                 && !failed_path(&results_dir, hash).exists()
             {
-                let _ = std::fs::remove_file(path);
+                let _ = std::fs::remove_file(cases_dir.join(format!("{hash}.json")));
             }
         }
         // Name the case by what it runs: the caller's rows and model made it, not its hash.
