@@ -2124,11 +2124,11 @@ fn drive(
             .map(|o| o.key)
             .collect();
         eprintln!(
-            "error: {} did not finish: it stopped in phase {:?} at step {} (t = {:.4} s; the phase ran out of its step limit or cannot go on); missing outputs: {}",
+            "error: {} did not finish: it stopped in phase {:?} at step {} (t = {} s; the phase ran out of its step limit or cannot go on); missing outputs: {}",
             ff.name(),
             ff.phase(),
             out.steps,
-            out.simulated_time_s,
+            time_text(out.simulated_time_s),
             if missing.is_empty() {
                 "none".to_string()
             } else {
@@ -2567,9 +2567,27 @@ fn population_cmd(a: PopulationArgs) -> Result<ExitCode, BadInput> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A simulated time for a message, s: four decimals, or three significant digits below 1 ms
+/// (four decimals would print a stop in the first millisecond as 0.0000 s).
+fn time_text(t: f64) -> String {
+    if t >= 1e-3 || t == 0.0 {
+        format!("{t:.4}")
+    } else {
+        format!("{t:.3e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stop_in_the_first_millisecond_keeps_its_digits() {
+        assert_eq!(time_text(1.23456), "1.2346");
+        assert_eq!(time_text(1e-3), "0.0010");
+        assert_eq!(time_text(2.556e-6), "2.556e-6");
+        assert_eq!(time_text(0.0), "0.0000");
+    }
 
     /// Every calibrated material key given as the number `keyword_default` reports builds the
     /// very table the default does (so the store may key both as one case), for each variety,

@@ -338,8 +338,11 @@ pub struct Diagnosis {
     pub reason: String,
     /// The test the verdict rests on.
     pub test: String,
-    /// Effects the model already has (re-tuned, not offered).
+    /// Effects the model already has (not offered): those in `retuned` and measured ones kept
+    /// as they are (the size spread).
     pub present: Vec<String>,
+    /// The effects of `present` whose parameters re-tuning moves.
+    pub retuned: Vec<String>,
     /// Simulated parameter points (each: every condition × replicates; cached runs count).
     pub points: usize,
     /// Wall time of this call, s.
@@ -1161,6 +1164,7 @@ pub fn diagnose(
         reason: String::new(),
         test,
         present: Vec::new(),
+        retuned: Vec::new(),
         points: 0,
         wall_time_s: 0.0,
     };
@@ -1209,6 +1213,7 @@ pub fn diagnose(
             (Presence::Separate, _) | (_, false) => absent.push(e),
             (Presence::ZeroIsAbsent, true) => {
                 d.present.push(e.name.to_string());
+                d.retuned.push(e.name.to_string());
                 retuned_effects.push(e);
             }
             (Presence::Measured, true) => d.present.push(e.name.to_string()),
@@ -1423,17 +1428,12 @@ impl Diagnosis {
                 .present
                 .iter()
                 .map(|n| {
-                    let measured = EFFECTS
-                        .iter()
-                        .any(|e| e.name == n && e.presence == Presence::Measured);
-                    format!(
-                        "{n} ({})",
-                        if measured {
-                            "measured, kept"
-                        } else {
-                            "re-tuned"
-                        }
-                    )
+                    let how = if self.retuned.contains(n) {
+                        "re-tuned"
+                    } else {
+                        "measured, kept"
+                    };
+                    format!("{n} ({how})")
                 })
                 .collect();
             let _ = writeln!(s, "effects the model has: {}", tagged.join(", "));

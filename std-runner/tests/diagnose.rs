@@ -363,6 +363,22 @@ fn when_re_tuning_explains_the_data_no_effect_is_reported_missing() {
     let c = &g["candidates"];
     assert_eq!(c[0]["name"], "retune", "re-tuning ranked first: {g:#}");
     assert_eq!(candidate(&g, "adhesion")["significant"], false, "{g:#}");
+    // The model's rolling resistance is one of the effects re-tuning moved; a measured size
+    // spread the model has is kept, not re-tuned.
+    let names = |k: &str| -> Vec<String> {
+        g[k].as_array()
+            .unwrap_or_else(|| panic!("{k} is a list: {g:#}"))
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect()
+    };
+    let (present, retuned) = (names("present"), names("retuned"));
+    assert!(
+        retuned.contains(&"rolling_resistance".to_string()),
+        "{retuned:?}"
+    );
+    assert!(retuned.iter().all(|n| present.contains(n)), "{g:#}");
+    assert!(!retuned.contains(&"size_spread".to_string()), "{g:#}");
     // Re-tuning recovers the rolling friction within its stated uncertainty, and below the
     // model's 0.05 (the interval alone is as wide as the value: two rows, two parameters).
     let key = "seed_seed.rolling_friction";
