@@ -518,6 +518,16 @@ pub fn read_measurements(
         format!("{file}: empty file (a header rig,variety,...,quantity,mean,sd,n is needed)")
     })?;
     let cols: Vec<String> = header.split(',').map(unquote).collect();
+    // A spreadsheet in a comma-decimal locale saves "CSV" with semicolons (and 118,23).
+    if let (1, Some(sep)) = (
+        cols.len(),
+        [';', '\t'].into_iter().find(|&c| header.contains(c)),
+    ) {
+        return Err(format!(
+            "{file}: line 1: the columns are separated by {}, not commas; save the sheet as comma-separated values with a point as the decimal mark (118.23)",
+            if sep == ';' { "semicolons" } else { "tabs" }
+        ));
+    }
     for (k, c) in cols.iter().enumerate() {
         if let Some(first) = cols[..k].iter().position(|d| d == c) {
             return Err(format!(

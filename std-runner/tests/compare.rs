@@ -174,6 +174,15 @@ fn bad_measurement_files_name_line_and_column() {
             "rig,variety,quantity,mean,sd,n\nfree-fall,wheat,restitution,0.6,0.1,3\n",
             "(variety)",
         ),
+        // A comma-decimal locale's "CSV" is named as such, not as a missing `rig` column.
+        (
+            "rig;variety;quantity;mean;sd;n\nfree-fall;jinong1;restitution;0,6;0,1;3\n",
+            "line 1: the columns are separated by semicolons, not commas",
+        ),
+        (
+            "rig\tvariety\tquantity\tmean\tsd\tn\nfree-fall\tjinong1\trestitution\t0.6\t0.1\t3\n",
+            "separated by tabs",
+        ),
     ] {
         let f = d.join("m.csv");
         std::fs::write(&f, text).unwrap();
