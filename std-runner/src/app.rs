@@ -1507,10 +1507,13 @@ fn build_rig(req: &RunRequest) -> Result<(AnyRig, f64), BadInput> {
     let plate = || plate_from(params::word(&req.params, "plate").unwrap_or("steel"));
     // The open boxes' size check names the box, not the key that set it.
     let bad = |e: chufa_core::ParamError| {
-        let keys = match (e.field, req.rig.as_str()) {
-            ("box size (smallest side, mm)", "pile") => " (set by box_mm)",
-            ("box size (smallest side, mm)", _) => " (set by box_length_mm and box_height_mm)",
-            _ => "",
+        let keys = match (
+            e.field == chufa_rigs::bulk::BOX_SIZE_FIELD,
+            req.rig.as_str(),
+        ) {
+            (true, "pile") => " (set by box_mm)",
+            (true, _) => " (set by box_length_mm and box_height_mm)",
+            (false, _) => "",
         };
         BadInput(format!("{e}{keys}"))
     };

@@ -574,7 +574,7 @@ fn every_class_of_bad_input_exits_2_before_simulating() {
         // A box smaller than a seed, and every rig's speeds of zero.
         (
             vec!["run", "pile", "--set", "box_mm=12"],
-            "box size (smallest side, mm) = 12 is outside the valid range at least four seed reaches",
+            "box size (smallest side, mm) = 12 is outside the valid range at least four seed reaches (about 24 mm for the tiger nuts), at most 500 mm (set by box_mm)",
         ),
         (
             vec!["run", "bulk-density", "--set", "box_height_mm=15"],

@@ -41,6 +41,11 @@ use chufa_core::{
 
 /// Most seeds an open box is filled with.
 pub const MAX_SEEDS: usize = 200_000;
+
+/// The field an open box's size error names (its smallest side): a runner maps it to the keys
+/// that set the size, which differ by rig.
+pub const BOX_SIZE_FIELD: &str = "box size (smallest side, mm)";
+
 /// Depth of the catch floor below the box bottom, m.
 pub const SINK_DEPTH_M: f64 = 0.05;
 /// Depth below the box bottom at which a seed's centre of mass leaves the simulation, m: half
@@ -187,7 +192,7 @@ impl OpenBox {
         };
         if !(size.min_element() >= 4.0 * reach && size.max_element() <= 0.5) {
             return bad(
-                "box size (smallest side, mm)",
+                BOX_SIZE_FIELD,
                 size.min_element() * 1e3,
                 "at least four seed reaches (about 24 mm for the tiger nuts), at most 500 mm",
             );
