@@ -341,7 +341,8 @@ pub struct Diagnosis {
     /// Effects the model already has (not offered): those in `retuned` and measured ones kept
     /// as they are (the size spread).
     pub present: Vec<String>,
-    /// The effects of `present` whose parameters re-tuning moves.
+    /// The effects of `present` whose parameters re-tuning moves (with `--retune`, those it names
+    /// a key of).
     pub retuned: Vec<String>,
     /// Simulated parameter points (each: every condition × replicates; cached runs count).
     pub points: usize,
@@ -1219,6 +1220,15 @@ pub fn diagnose(
             (Presence::Measured, true) => d.present.push(e.name.to_string()),
         }
     }
+    // A `--retune` list re-tunes only the effects it names a key of.
+    if !a.retune.is_empty() {
+        let named = |k: &str| a.retune.iter().any(|r| r == k);
+        d.retuned.retain(|n| {
+            retuned_effects
+                .iter()
+                .any(|e| e.name == n && e.keys.iter().any(|k| named(k)))
+        });
+    }
     // Re-tuning.
     let mut rt_params = Vec::new();
     let mut rt_probes = Vec::new();
@@ -1428,10 +1438,13 @@ impl Diagnosis {
                 .present
                 .iter()
                 .map(|n| {
-                    let how = if self.retuned.contains(n) {
-                        "re-tuned"
-                    } else {
-                        "measured, kept"
+                    let measured = EFFECTS
+                        .iter()
+                        .any(|e| e.name == n && e.presence == Presence::Measured);
+                    let how = match (self.retuned.contains(n), measured) {
+                        (true, _) => "re-tuned",
+                        (false, true) => "measured, kept",
+                        (false, false) => "kept: not in --retune",
                     };
                     format!("{n} ({how})")
                 })
@@ -1782,6 +1795,36 @@ mod tests {
     use super::*;
 
     use crate::compare::tests::row;
+
+    /// Each effect the model has is tagged by what re-tuning did with it.
+    #[test]
+    fn the_effects_the_model_has_say_whether_re_tuning_moved_them() {
+        let names = |v: &[&str]| v.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        let d = Diagnosis {
+            rows: 4,
+            chi2: 20.0,
+            rmse: 2.0,
+            agreement_limit: 9.49,
+            agrees: false,
+            candidates: Vec::new(),
+            verdict: "none".into(),
+            rivals: Vec::new(),
+            reason: String::new(),
+            test: String::new(),
+            present: names(&["rolling_resistance", "size_spread", "adhesion"]),
+            retuned: names(&["adhesion"]),
+            points: 1,
+            wall_time_s: 0.0,
+        };
+        let text = d.text();
+        assert!(
+            text.contains(
+                "effects the model has: rolling_resistance (kept: not in --retune), \
+                 size_spread (measured, kept), adhesion (re-tuned)"
+            ),
+            "{text}"
+        );
+    }
 
     /// The verdict names the best significant effect and, as rivals, the significant effects
     /// within χ²₀.₉₅(1) = 3.84 of it (the hidden EPSD rolling resistance of docs/diagnose.md:
