@@ -2570,7 +2570,7 @@ fn population_cmd(a: PopulationArgs) -> Result<ExitCode, BadInput> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A simulated time for a message, s: four decimals, or three significant digits below 1 ms
+/// A simulated time for a message, s: four decimals, or four significant digits below 1 ms
 /// (four decimals would print a stop in the first millisecond as 0.0000 s).
 fn time_text(t: f64) -> String {
     if t >= 1e-3 || t == 0.0 {
