@@ -493,45 +493,34 @@ pub struct Measurement {
 /// A rig's parameter keys and output keys.
 pub type RigNames = (Vec<String>, Vec<String>);
 
-/// Parse a measurements CSV, checking rigs, quantities and condition parameters against
-/// `chufa rigs RIG --json` (`info` looks a rig up).
+/// Parse a measurements CSV ([`crate::table`]: RFC 4180 quoting, empty rows skipped), checking
+/// rigs, quantities and condition parameters against `chufa rigs RIG --json` (`info` looks a
+/// rig up).
 pub fn read_measurements(
     text: &str,
     file: &str,
     info: &mut dyn FnMut(&str) -> Result<RigNames, String>,
 ) -> Result<Vec<Measurement>, String> {
-    // Spreadsheets save UTF-8 with a byte-order mark, and may quote every cell.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let unquote = |c: &str| -> String {
-        let c = c.trim();
-        c.strip_prefix('"')
-            .and_then(|c| c.strip_suffix('"'))
-            .unwrap_or(c)
-            .trim()
-            .to_string()
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| {
-        format!("{file}: empty file (a header rig,variety,...,quantity,mean,sd,n is needed)")
-    })?;
-    let cols: Vec<String> = header.split(',').map(unquote).collect();
+    let table = crate::table::read(text, b',')
+        .map_err(|e| format!("{file}: {e}"))?
+        .ok_or_else(|| {
+            format!("{file}: empty file (a header rig,variety,...,quantity,mean,sd,n is needed)")
+        })?;
+    let (head, cols) = (table.header_line, table.header);
     // A spreadsheet in a comma-decimal locale saves "CSV" with semicolons (and 118,23).
-    if let (1, Some(sep)) = (
-        cols.len(),
-        [';', '\t'].into_iter().find(|&c| header.contains(c)),
-    ) {
+    if let [only] = cols.as_slice()
+        && let Some(sep) = [';', '\t'].into_iter().find(|&c| only.contains(c))
+    {
         return Err(format!(
-            "{file}: line 1: the columns are separated by {}, not commas; save the sheet as comma-separated values with a point as the decimal mark (118.23)",
+            "{file}: line {}: the columns are separated by {}, not commas; save the sheet as comma-separated values with a point as the decimal mark (118.23)",
+            head,
             if sep == ';' { "semicolons" } else { "tabs" }
         ));
     }
     for (k, c) in cols.iter().enumerate() {
         if let Some(first) = cols[..k].iter().position(|d| d == c) {
             return Err(format!(
-                "{file}: line 1, column {}: {c:?} repeats column {} (one column per name)",
+                "{file}: line {head}, column {}: {c:?} repeats column {} (one column per name)",
                 k + 1,
                 first + 1
             ));
@@ -540,7 +529,7 @@ pub fn read_measurements(
     for need in ["rig", "variety", "quantity", "mean", "sd", "n"] {
         if !cols.iter().any(|c| c == need) {
             return Err(format!(
-                "{file}: line 1: no `{need}` column (have: {})",
+                "{file}: line {head}: no `{need}` column (have: {})",
                 cols.join(", ")
             ));
         }
@@ -549,10 +538,9 @@ pub fn read_measurements(
     let fixed = ["rig", "variety", "spheres", "quantity", "mean", "sd", "n"];
     let mut rigs: BTreeMap<String, RigNames> = BTreeMap::new();
     let mut out: Vec<Measurement> = Vec::new();
-    for (i, l) in lines {
-        let line = i + 1;
-        let owned: Vec<String> = l.split(',').map(unquote).collect();
-        let cells: Vec<&str> = owned.iter().map(String::as_str).collect();
+    for row in &table.rows {
+        let line = row.line;
+        let cells: Vec<&str> = row.cells.iter().map(String::as_str).collect();
         if cells.len() != cols.len() {
             return Err(format!(
                 "{file}: line {line}: {} cells, the header has {}",
@@ -605,7 +593,7 @@ pub fn read_measurements(
             }
             if !params.contains(c) {
                 return Err(format!(
-                    "{file}: line 1, column {} ({c}): not a parameter of {rig} ({})",
+                    "{file}: line {head}, column {} ({c}): not a parameter of {rig} ({})",
                     k + 1,
                     closest_and_valid(c, params)
                 ));
@@ -678,7 +666,7 @@ pub fn read_measurements(
         if !fixed.contains(&c.as_str()) && !rigs.values().any(|(params, _)| params.contains(c)) {
             let all: Vec<String> = rigs.values().flat_map(|(p, _)| p.clone()).collect();
             return Err(format!(
-                "{file}: line 1, column {} ({c}): not a parameter of {} ({})",
+                "{file}: line {head}, column {} ({c}): not a parameter of {} ({})",
                 k + 1,
                 rigs.keys().cloned().collect::<Vec<_>>().join(" or "),
                 closest_and_valid(c, &all)

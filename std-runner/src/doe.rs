@@ -101,6 +101,11 @@ pub enum DoeError {
     },
     /// The results text has no header row.
     EmptyFile,
+    /// The CSV reader stopped (it names the line).
+    Malformed {
+        /// The reader's sentence.
+        message: String,
+    },
     /// The results text has a header but no data rows.
     NoDataRows,
     /// A header cell is empty.
@@ -287,6 +292,7 @@ impl fmt::Display for DoeError {
                 f,
                 "factor '{name}': the low level {low} must be below the high level {high}"
             ),
+            Self::Malformed { message } => write!(f, "{message}"),
             Self::EmptyFile => write!(
                 f,
                 "the results file is empty: it needs a header row of column names and at least one \
@@ -652,10 +658,10 @@ impl ResultsTable {
 
 /// Reads a results table: a header row of names, then one row of numbers per run.
 ///
-/// Cells are separated by commas (or by tabs when the header has no comma), surrounding white
-/// space and one pair of surrounding double quotes are removed; quoted separators are not
-/// supported. The Unicode minus sign `−` (U+2212), as printed in papers, reads as `-`. Blank
-/// lines are skipped, a leading byte-order mark is ignored, and a column named `run` (any
+/// Cells are separated by commas (or by tabs when the header has no comma) and quoted as
+/// RFC 4180 says ([`crate::table`]: a quoted cell may hold the separator); surrounding white
+/// space is removed. The Unicode minus sign `−` (U+2212), as printed in papers, reads as `-`.
+/// Empty rows are skipped, a leading byte-order mark is ignored, and a column named `run` (any
 /// case) is dropped as an index.
 ///
 /// # Errors
@@ -664,27 +670,13 @@ impl ResultsTable {
 /// `line 5, column 13 (Y): 'abc' is not a number`: [`DoeError::EmptyFile`],
 /// [`DoeError::EmptyHeaderCell`], [`DoeError::Duplicate`], [`DoeError::NoDataRows`],
 /// [`DoeError::RaggedRow`], [`DoeError::MissingCell`], [`DoeError::NotANumber`] and
-/// [`DoeError::NonFiniteCell`] (NaN, infinities, overflow).
+/// [`DoeError::NonFiniteCell`] (NaN, infinities, overflow), and [`DoeError::Malformed`] should
+/// the CSV reader itself stop.
 pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, line)| (i + 1, line))
-        .filter(|(_, line)| !line.trim().is_empty());
-
-    let Some((header_line, header)) = lines.next() else {
-        return Err(DoeError::EmptyFile);
-    };
-    let delimiter = if !header.contains(',') && header.contains('\t') {
-        '\t'
-    } else {
-        ','
-    };
-    let names: Vec<String> = header
-        .split(delimiter)
-        .map(|c| unquote(c).to_string())
-        .collect();
+    let table = crate::table::read(text, crate::table::delimiter_of(text))
+        .map_err(|message| DoeError::Malformed { message })?
+        .ok_or(DoeError::EmptyFile)?;
+    let (header_line, names) = (table.header_line, table.header);
     for (j, name) in names.iter().enumerate() {
         if name.is_empty() {
             return Err(DoeError::EmptyHeaderCell {
@@ -704,8 +696,7 @@ pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
         .collect();
 
     let mut rows = Vec::new();
-    for (line, content) in lines {
-        let cells: Vec<&str> = content.split(delimiter).map(unquote).collect();
+    for crate::table::Row { line, cells } in table.rows {
         if cells.len() != names.len() {
             return Err(DoeError::RaggedRow {
                 line,
@@ -715,7 +706,7 @@ pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
         }
         let mut row = Vec::with_capacity(kept.len());
         for &j in &kept {
-            row.push(parse_cell(cells[j], line, j + 1, &names[j])?);
+            row.push(parse_cell(&cells[j], line, j + 1, &names[j])?);
         }
         rows.push(row);
     }
@@ -726,14 +717,6 @@ pub fn read_results_csv(text: &str) -> Result<ResultsTable, DoeError> {
         columns: kept.iter().map(|&j| names[j].clone()).collect(),
         rows,
     })
-}
-
-/// Trims a cell and removes one pair of surrounding double quotes.
-fn unquote(cell: &str) -> &str {
-    let cell = cell.trim();
-    cell.strip_prefix('"')
-        .and_then(|inner| inner.strip_suffix('"'))
-        .map_or(cell, str::trim)
 }
 
 /// The largest cell a results table takes: sums of squares of larger ones overflow a 64-bit float

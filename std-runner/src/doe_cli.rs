@@ -1069,11 +1069,11 @@ fn other_responses(
 /// The column names of a design CSV, without `run`.
 fn design_header(path: &Path) -> Option<Vec<String>> {
     let text = std::fs::read_to_string(path).ok()?;
-    let header = text.lines().next()?;
+    let table = crate::table::read(&text, crate::table::delimiter_of(&text)).ok()??;
     Some(
-        header
-            .split(',')
-            .map(|c| c.trim().trim_matches('"').to_string())
+        table
+            .header
+            .into_iter()
             .filter(|c| !c.eq_ignore_ascii_case("run"))
             .collect(),
     )

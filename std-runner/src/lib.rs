@@ -39,6 +39,7 @@ pub(crate) mod pours;
 pub mod progress;
 pub mod seeds_cli;
 pub mod storage;
+pub mod table;
 pub mod validate;
 
 pub use execute::{Outcome, RunError, execute, execute_from, execute_hooked};

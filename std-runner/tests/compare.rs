@@ -174,6 +174,12 @@ fn bad_measurement_files_name_line_and_column() {
             "rig,variety,quantity,mean,sd,n\nfree-fall,wheat,restitution,0.6,0.1,3\n",
             "(variety)",
         ),
+        // A quoted cell keeps its comma (six cells, not seven), and a cleared row of bare
+        // commas and a blank line are skipped without shifting the line numbers.
+        (
+            "rig,variety,quantity,mean,sd,n\n,,,,,\n\nfree-fall,\"jinong1\",restitution,\"0,6\",0.1,3\n",
+            "line 4, column 4 (mean): \"0,6\" is not a number",
+        ),
         // A comma-decimal locale's "CSV" is named as such, not as a missing `rig` column.
         (
             "rig;variety;quantity;mean;sd;n\nfree-fall;jinong1;restitution;0,6;0,1;3\n",
