@@ -1214,20 +1214,14 @@ pub fn diagnose(
             (Presence::Separate, _) | (_, false) => absent.push(e),
             (Presence::ZeroIsAbsent, true) => {
                 d.present.push(e.name.to_string());
-                d.retuned.push(e.name.to_string());
+                // A `--retune` list re-tunes only the effects it names a key of.
+                if a.retune.is_empty() || e.keys.iter().any(|k| a.retune.iter().any(|r| r == k)) {
+                    d.retuned.push(e.name.to_string());
+                }
                 retuned_effects.push(e);
             }
             (Presence::Measured, true) => d.present.push(e.name.to_string()),
         }
-    }
-    // A `--retune` list re-tunes only the effects it names a key of.
-    if !a.retune.is_empty() {
-        let named = |k: &str| a.retune.iter().any(|r| r == k);
-        d.retuned.retain(|n| {
-            retuned_effects
-                .iter()
-                .any(|e| e.name == n && e.keys.iter().any(|k| named(k)))
-        });
     }
     // Re-tuning.
     let mut rt_params = Vec::new();
