@@ -210,6 +210,9 @@ fn fidelity_improves_with_sphere_count_for_every_variety() {
     for v in BUILTIN {
         let shape = SeedShape::new(v, &mean_size(v)).unwrap();
         let plan = Filling::for_variety(v.key()).unwrap();
+        // The runner checks `--spheres` against the variety's list before a run and builds from
+        // the plan's: the two tables must name the same models.
+        assert_eq!(plan.counts, v.paper_sphere_counts(), "{}", v.key());
         let mut last = 0.0;
         for &n in plan.counts {
             let sp = plan.spheres(&shape, n, 0).unwrap();
