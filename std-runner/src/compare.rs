@@ -47,6 +47,23 @@ pub struct CompareArgs {
 /// this machine's time.
 pub const MAX_REPLICATES: u64 = 1000;
 
+/// Refuses `reps` seeds from `first` on that would pass `u64::MAX`; `names` are how the first
+/// seed and the count are spelt where they were given (`first_seed = ` in a model file,
+/// `--first-seed ` on the command line). `reps` is at least 1.
+pub fn seed_range(first: u64, reps: u64, names: [&str; 2]) -> Result<(), String> {
+    let last = reps.saturating_sub(1);
+    match first.checked_add(last) {
+        Some(_) => Ok(()),
+        None => Err(format!(
+            "{}{first}: with {}{reps} the seeds would pass {} (valid: at most {})",
+            names[0],
+            names[1],
+            u64::MAX,
+            u64::MAX - last
+        )),
+    }
+}
+
 /// A model file:
 /// ```toml
 /// spheres = 9          # default: the row's `spheres`, else 9
@@ -317,16 +334,11 @@ impl Model {
                  full rig run)"
             ));
         }
-        let first = self.first_seed.unwrap_or(1);
-        if first.checked_add(reps - 1).is_none() {
-            return Err(format!(
-                "first_seed = {first}: with replicates = {reps} the seeds would pass {} (valid: \
-                 at most {})",
-                u64::MAX,
-                u64::MAX - (reps - 1)
-            ));
-        }
-        Ok(())
+        seed_range(
+            self.first_seed.unwrap_or(1),
+            reps,
+            ["first_seed = ", "replicates = "],
+        )
     }
 
     /// The sphere count a row runs with: the variety's entry, else the model's, else the

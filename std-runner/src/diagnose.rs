@@ -1706,15 +1706,11 @@ pub fn synth_cmd(a: SynthArgs) -> Result<ExitCode, String> {
     if !(0.0..=100.0).contains(&a.noise_pct) {
         return Err(format!("--noise-pct {}: valid 0 to 100", a.noise_pct));
     }
-    if a.first_seed.checked_add(a.replicates - 1).is_none() {
-        return Err(format!(
-            "--first-seed {}: with --replicates {} the seeds would pass {} (valid: at most {})",
-            a.first_seed,
-            a.replicates,
-            u64::MAX,
-            u64::MAX - (a.replicates - 1)
-        ));
-    }
+    compare::seed_range(
+        a.first_seed,
+        a.replicates,
+        ["--first-seed ", "--replicates "],
+    )?;
     let meas = compare::load_measurements(&a.template)?;
     let mut model = load_model(&a.model)?;
     if let Some(path) = &a.out {

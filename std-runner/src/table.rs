@@ -151,6 +151,21 @@ mod tests {
     }
 
     #[test]
+    fn a_windows_sheets_line_ends_keep_the_line_numbers() {
+        let t = read("a,b\r\n\r\n1,2\r\n\"x\r\ny\",3\r\n4,5\r\n", b',')
+            .unwrap()
+            .unwrap();
+        assert_eq!(
+            cells(&t),
+            [
+                (3, vec!["1", "2"]),
+                (4, vec!["x\r\ny", "3"]),
+                (6, vec!["4", "5"])
+            ]
+        );
+    }
+
+    #[test]
     fn rows_of_any_length_reach_the_caller_and_nothing_is_no_table() {
         let t = read("a\tb\n1\n1\t2\t3\n", b'\t').unwrap().unwrap();
         assert_eq!(cells(&t), [(2, vec!["1"]), (3, vec!["1", "2", "3"])]);
