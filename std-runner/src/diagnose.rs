@@ -1214,8 +1214,7 @@ pub fn diagnose(
             (Presence::Separate, _) | (_, false) => absent.push(e),
             (Presence::ZeroIsAbsent, true) => {
                 d.present.push(e.name.to_string());
-                // A `--retune` list re-tunes only the effects it names a key of.
-                if a.retune.is_empty() || e.keys.iter().any(|k| a.retune.iter().any(|r| r == k)) {
+                if re_tunes(&a.retune, e.keys) {
                     d.retuned.push(e.name.to_string());
                 }
                 retuned_effects.push(e);
@@ -1690,6 +1689,12 @@ fn normals(seed: u64, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Whether re-tuning moves an effect of parameter `keys`: every present effect without a
+/// `--retune` list, and with one only the effects it names a key of.
+fn re_tunes(retune: &[String], keys: &[&str]) -> bool {
+    retune.is_empty() || keys.iter().any(|k| retune.iter().any(|r| r == k))
+}
+
 /// Run `chufa synth`: measurements made by a model, for testing a diagnosis on data whose
 /// missing effect is known.
 ///
@@ -1806,6 +1811,12 @@ mod tests {
             points: 1,
             wall_time_s: 0.0,
         };
+        // Which present effects `--retune` re-tunes: all without a list, else those it names
+        // a key of (either of rolling resistance's two).
+        let rolling = ["seed_seed.rolling_friction", "seed_box.rolling_friction"];
+        assert!(re_tunes(&[], &rolling));
+        assert!(re_tunes(&names(&["seed_box.rolling_friction"]), &rolling));
+        assert!(!re_tunes(&names(&["seed_seed.static_friction"]), &rolling));
         let text = d.text();
         assert!(
             text.contains(
