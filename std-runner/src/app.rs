@@ -172,7 +172,7 @@ struct RunArgs {
     /// Time step and rates: `paper` (5e-7 s and the paper's speeds and durations) or `fast`
     /// (a fraction of the smallest sphere's Rayleigh step: 0.05 free fall and pendulum, 0.1
     /// incline, 0.3 bulk rigs; quasi-static rates raised to an inertial number of 5e-4; direct
-    /// shear's shear step bounded by the rolling creep, see `chufa rigs direct-shear`).
+    /// shear's load and shear step bounded by the rolling creep, see `chufa rigs direct-shear`).
     #[arg(long, value_enum, default_value_t = ProfileArg::Fast)]
     profile: ProfileArg,
     /// Random seed (the seed's release orientation for multi-sphere models).
@@ -740,7 +740,7 @@ const DIRECT_SHEAR_OWN: &[Spec] = &[
         unit: "1",
         default: "1",
         kind: number(0.0, true, f64::INFINITY, false),
-        doc: "fast profile: the rolling creep number the shear step may reach where the paper profile's is lower (output rolling_creep_number)",
+        doc: "fast profile: the rolling creep number the load and shear step may reach where the paper profile's is lower (output rolling_creep_number)",
     },
     DIRECT_SHEAR_DT,
 ];

@@ -24,7 +24,9 @@ pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
 /// 5: the pile's and bulk density's states hold the mass poured over the box (and the pile's
 /// the mass struck off), for `struck_mass_g`. 6: both also hold how many settling phases
 /// timed out (`phases_timed_out`). 7: both also hold their top-ups and the seeds these added.
-pub const FORMAT_VERSION: u32 = 7;
+/// 8: direct shear loads at its shear step, so a version-7 file taken while loading would go
+/// on at the pouring step.
+pub const FORMAT_VERSION: u32 = 8;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Everything a world holds that a resume needs.

@@ -181,7 +181,7 @@ const OUTPUTS: &[OutputSpec] = &[
     OutputSpec {
         key: "shear_dt_s",
         unit: "s",
-        doc: "time step while shearing",
+        doc: "time step while loading and shearing",
     },
 ];
 
@@ -255,11 +255,11 @@ pub struct DirectShear {
     pub height_m: f64,
     /// Phase changes.
     pub timing: Timing,
-    /// Time step of pouring and loading, s (and of shearing unless changed after: assign
+    /// Time step of pouring, s (and of loading and shearing unless changed after: assign
     /// both with [`DirectShear::set_dt`]).
     pub dt: f64,
-    /// Time step while shearing, s: [`DirectShear::dt`] or, in the fast profile, less
-    /// ([`DirectShear::limit_shear_dt_by_rolling_creep`]).
+    /// Time step while loading and shearing, s: [`DirectShear::dt`] or, in the fast profile,
+    /// less ([`DirectShear::limit_shear_dt_by_rolling_creep`]).
     shear_dt: f64,
     n_seeds: usize,
     st: State,
@@ -445,7 +445,7 @@ impl DirectShear {
             * libm::sqrt(rho / self.normal_stress_pa)
     }
 
-    /// The time step of the shear phase, s.
+    /// The time step of the load and shear phases, s.
     pub fn shear_dt(&self) -> f64 {
         self.shear_dt
     }
@@ -461,6 +461,12 @@ impl DirectShear {
     /// paper profile's creep at this stress ([`PAPER_DT_PER_SPEED`]): the fast shear creeps no
     /// more than the paper's, or, where the paper creeps less, no more than where the strength
     /// has converged. Call after setting the speed and `dt`.
+    ///
+    /// The load runs at this step too: its creep compacts the sample, which the shear then
+    /// reads as strength. Equivalent spheres of Jinong 1 at 100 kPa (`docs/validation.md`,
+    /// section 5) loaded at the pouring step (0.3 of Rayleigh, 3.9x this one) stood 19.44 ±
+    /// 1.29 mm once loaded against the paper profile's 21.18 ± 0.82 and sheared 9.9 % stronger;
+    /// loaded at this step, 20.68 ± 1.19 mm and −2.7 % (82 pours against 45).
     /// Without rolling friction there is no creep, and a `max_creep` that is not positive sets
     /// no bound: the step stays at `dt`.
     pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
@@ -561,14 +567,7 @@ impl DirectShear {
         self.st.phase_start_s = world.time();
     }
 
-    fn start_shear(&mut self, world: &mut World<'_>) {
-        self.st.sample_height = Self::plate_height(world);
-        // A sample that does not reach half a seed above the shear plane has nothing to shear
-        // (a level fill loads to about 20 mm, 10 mm above it).
-        if self.st.sample_height < 0.5 * (self.height_m + self.seed_diameter()) {
-            self.st.phase = TOO_LOW;
-            return;
-        }
+    fn use_shear_dt(&self, world: &mut World<'_>) {
         if world.config().dt != self.shear_dt {
             let mut c = *world.config();
             c.dt = self.shear_dt;
@@ -577,6 +576,17 @@ impl DirectShear {
             let switched = world.set_config(c);
             debug_assert!(switched.is_ok());
         }
+    }
+
+    fn start_shear(&mut self, world: &mut World<'_>) {
+        self.st.sample_height = Self::plate_height(world);
+        // A sample that does not reach half a seed above the shear plane has nothing to shear
+        // (a level fill loads to about 20 mm, 10 mm above it).
+        if self.st.sample_height < 0.5 * (self.height_m + self.seed_diameter()) {
+            self.st.phase = TOO_LOW;
+            return;
+        }
+        self.use_shear_dt(world);
         let v = DVec3::new(self.shear_speed_m_s, 0.0, 0.0);
         for k in [BOTTOM, LOWER_RING, LOWER_FLANGE] {
             world.set_wall_motion(k, v, DVec3::ZERO);
@@ -697,6 +707,7 @@ impl Rig for DirectShear {
                 }
             }
             LOAD => {
+                self.use_shear_dt(world);
                 self.servo(world);
                 let ready = match self.timing {
                     Timing::Fixed { shear_at_s, .. } => t >= shear_at_s,
@@ -773,7 +784,8 @@ impl Rig for DirectShear {
             // seeds settle slowly: 1.5 s stopped a quarter of the runs at 400 J/m²).
             Timing::Settled => 4.0 + libm::sqrt(2.0 * self.column_top() / 9.81),
         };
-        (t / self.dt) as u64
+        // The load runs at the shear step, which may be the smaller.
+        (t / self.dt.min(self.shear_dt)) as u64
             + (self.shear_displacement_m / (self.shear_speed_m_s * self.shear_dt)) as u64
             + 1000
     }
