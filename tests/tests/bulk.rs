@@ -68,16 +68,31 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
         "the creep bound cuts these spheres' shear step"
     );
     let (mut escaped, mut switched) = (0, false);
+    let (mut pour_off, mut load_off, mut load_steps) = (0, 0, 0);
     let out = execute(&mut rig, &PaperModel::default(), &one, |w, r| {
-        if r.phase() == "shear" {
-            switched = w.config().dt == r.shear_dt();
-        }
-        if r.phase() == "done" {
-            escaped = count_escaped(w);
+        let dt = w.config().dt;
+        match r.phase() {
+            "pour" => pour_off += usize::from(dt != r.dt),
+            "load" => {
+                load_steps += 1;
+                load_off += usize::from(dt != r.shear_dt());
+            }
+            "shear" => switched = dt == r.shear_dt(),
+            "done" => escaped = count_escaped(w),
+            _ => {}
         }
         true
     })
     .unwrap();
+    assert_eq!(pour_off, 0, "the pour runs at the pouring step");
+    // The load creeps as the shear does (docs/validation.md section 5: loaded at the pouring
+    // step these samples stood 8 % lower and sheared 10 % stronger than the paper profile's).
+    // The rig switches in the control call after the step that began the load, so that step
+    // alone is off; a load left at the pouring step would be off for thousands.
+    assert!(
+        load_steps > 100 && load_off <= 1,
+        "{load_off} of {load_steps} load steps not at the shear step"
+    );
     assert!(switched, "the world shears at the rig's shear step");
     let get = |k: &str| out.outputs.iter().find(|(kk, _)| *kk == k).unwrap().1;
     Sheared {
@@ -159,7 +174,8 @@ fn shear_strength_rises_with_normal_stress_and_the_servo_holds_it() {
 fn shear_strength_rises_with_seed_seed_friction() {
     // Four pours each: one pour's peak scatters by 10-15 % (measured, equivalent spheres at
     // 100 kPa), so the mean of four by about 6 % and the ratio of two means by about 9 %.
-    // Measured at these seeds: 0.15 -> 53.9 kPa, 0.55 -> 71.9 kPa, a ratio of 1.33 (EDEM's
+    // Measured at these seeds: 0.15 -> 56.9 kPa, 0.55 -> 72.2 kPa, a ratio of 1.27 (1.33 while
+    // the load ran at the pouring step, before session 32; EDEM's
     // Table 10 rises 2.42x over the same range with 9-sphere seeds at 200 kPa). Friction that
     // did nothing would give 1.00 ± 0.09; 1.2 (the single-pour bound of before) lies over two
     // of those deviations above it.

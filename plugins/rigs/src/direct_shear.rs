@@ -461,14 +461,14 @@ impl DirectShear {
     /// paper profile's creep at this stress ([`PAPER_DT_PER_SPEED`]): the fast shear creeps no
     /// more than the paper's, or, where the paper creeps less, no more than where the strength
     /// has converged. Call after setting the speed and `dt`.
+    /// Without rolling friction there is no creep, and a `max_creep` that is not positive sets
+    /// no bound: the step stays at `dt`.
     ///
     /// The load runs at this step too: its creep compacts the sample, which the shear then
     /// reads as strength. Equivalent spheres of Jinong 1 at 100 kPa (`docs/validation.md`,
     /// section 5) loaded at the pouring step (0.3 of Rayleigh, 3.9x this one) stood 19.44 ±
     /// 1.29 mm once loaded against the paper profile's 21.18 ± 0.82 and sheared 9.9 % stronger;
     /// loaded at this step, 20.68 ± 1.19 mm and −2.7 % (82 pours against 45).
-    /// Without rolling friction there is no creep, and a `max_creep` that is not positive sets
-    /// no bound: the step stays at `dt`.
     pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
         if max_creep.is_nan() || max_creep <= 0.0 {
             self.shear_dt = self.dt;
