@@ -25,8 +25,8 @@ pub const MAGIC: &[u8; 8] = b"CHUFACK\0";
 /// the mass struck off), for `struck_mass_g`. 6: both also hold how many settling phases
 /// timed out (`phases_timed_out`). 7: both also hold their top-ups and the seeds these added.
 /// 8: direct shear loads at its shear step, so a version-7 file taken while loading would go
-/// on at the pouring step.
-pub const FORMAT_VERSION: u32 = 8;
+/// on at the pouring step. 9: the direct shear's state holds its load's creep dose and time.
+pub const FORMAT_VERSION: u32 = 9;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Everything a world holds that a resume needs.

@@ -69,6 +69,8 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
     );
     let (mut escaped, mut switched) = (0, false);
     let (mut pour_off, mut load_off, mut load_steps) = (0, 0, 0);
+    let (mut load_start, mut past_dose) = (None, 0);
+    let sigma = sigma_kpa * 1e3;
     let out = execute(&mut rig, &PaperModel::default(), &one, |w, r| {
         let dt = w.config().dt;
         match r.phase() {
@@ -76,6 +78,14 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
             "load" => {
                 load_steps += 1;
                 load_off += usize::from(dt != r.shear_dt());
+                let t0 = *load_start.get_or_insert(w.time());
+                // Settled within 10 %, past the minimum load time and the paper profile's
+                // creep dose: the load must have ended (the margins keep float ties out).
+                past_dose += usize::from(
+                    w.time() - t0 > 0.051
+                        && ((r.filtered_normal_stress_pa() - sigma) / sigma).abs() < 0.099
+                        && r.load_creep_dose_s2() > 1.0001 * chufa_rigs::PAPER_LOAD_CREEP_DOSE_S2,
+                );
             }
             "shear" => switched = dt == r.shear_dt(),
             "done" => escaped = count_escaped(w),
@@ -92,6 +102,13 @@ fn shear(mu: f64, sigma_kpa: f64, seed: u64) -> Sheared {
     assert!(
         load_steps > 100 && load_off <= 1,
         "{load_off} of {load_steps} load steps not at the shear step"
+    );
+    // Without the dose the load waits for the held stress to settle within 3 %, which a bed
+    // creeping under the P servo's steady error reaches late: equivalent spheres at 100 kPa
+    // loaded for up to 2 s and sank 3 mm (docs/validation.md section 5).
+    assert_eq!(
+        past_dose, 0,
+        "the load went on past the paper profile's creep dose"
     );
     assert!(switched, "the world shears at the rig's shear step");
     let get = |k: &str| out.outputs.iter().find(|(kk, _)| *kk == k).unwrap().1;
@@ -174,8 +191,8 @@ fn shear_strength_rises_with_normal_stress_and_the_servo_holds_it() {
 fn shear_strength_rises_with_seed_seed_friction() {
     // Four pours each: one pour's peak scatters by 10-15 % (measured, equivalent spheres at
     // 100 kPa), so the mean of four by about 6 % and the ratio of two means by about 9 %.
-    // Measured at these seeds: 0.15 -> 56.9 kPa, 0.55 -> 72.2 kPa, a ratio of 1.27 (1.33 while
-    // the load ran at the pouring step, before session 32; EDEM's
+    // Measured at these seeds: 0.15 -> 52.6 kPa, 0.55 -> 66.2 kPa, a ratio of 1.26 (1.27 while
+    // the load waited for 3 % before session 33, 1.33 at the pouring step before 32; EDEM's
     // Table 10 rises 2.42x over the same range with 9-sphere seeds at 200 kPa). Friction that
     // did nothing would give 1.00 ± 0.09; 1.2 (the single-pour bound of before) lies over two
     // of those deviations above it.

@@ -57,6 +57,16 @@ pub const REST_SPEED_M_S: f64 = 0.01;
 pub const LOAD_TOLERANCE: f64 = 0.03;
 /// Time constant of the averaged stress of [`LOAD_TOLERANCE`], s.
 pub const LOAD_AVERAGE_S: f64 = 0.01;
+/// The paper profile's rolling-creep dose of the loaded bed, its step times its load time
+/// (5e-7 s × (2.5 s − 2.0 s)), s². Rolling friction lets a seed under a held couple turn at up
+/// to M dt / I ([`DirectShear::rolling_creep_number`]), so the creep a loaded bed compacts by
+/// goes with dt × (time under load), the sum of dt² over the load's steps. The fast profile's
+/// load ends once it has had this dose with the stress within 10 % of the target, even if the
+/// stress has not settled within [`LOAD_TOLERANCE`]: the P servo trails a creeping bed by a
+/// steady error (the creep rate over its gain), and the paper profile shears at 2.5 s with its
+/// bed at 94–97.5 % of the target. Without the cap, equivalent spheres at 100 kPa (CI size)
+/// loaded up to 2 s and sank 3 mm.
+pub const PAPER_LOAD_CREEP_DOSE_S2: f64 = 5e-7 * 0.5;
 
 /// Solid fraction of [`DirectShear::default_sample_mass`], the default of sessions before the
 /// level fill: Jinong 1 9-sphere seeds poured into this box settle at a solid fraction of about
@@ -183,6 +193,11 @@ const OUTPUTS: &[OutputSpec] = &[
         unit: "s",
         doc: "time step while loading and shearing",
     },
+    OutputSpec {
+        key: "load_time_s",
+        unit: "s",
+        doc: "from the plate's placement to the start of the shear (the fast profile stops at the paper profile's creep dose)",
+    },
 ];
 
 const SERIES: &[OutputSpec] = &[
@@ -288,8 +303,12 @@ struct State {
     struck: f64,
     /// Mass in the box once loading starts (0 before), kg.
     mass_in_box: f64,
+    /// Sum of dt² over the steps taken under at least half the target stress, s².
+    load_dose: f64,
+    /// From the plate's placement to the shear's start, s.
+    load_time: f64,
 }
-const STATE_LEN: usize = 20;
+const STATE_LEN: usize = 22;
 
 const FILL: u8 = 0;
 const LOAD: u8 = 1;
@@ -450,6 +469,17 @@ impl DirectShear {
         self.shear_dt
     }
 
+    /// The plate's normal stress as the servo reads it (low-pass filtered), Pa.
+    pub fn filtered_normal_stress_pa(&self) -> f64 {
+        self.st.stress_f
+    }
+
+    /// The load's rolling-creep dose so far, the sum of dt² over its steps under at least half
+    /// the target stress, s² (see [`PAPER_LOAD_CREEP_DOSE_S2`]).
+    pub fn load_creep_dose_s2(&self) -> f64 {
+        self.st.load_dose
+    }
+
     /// Sets the time step of every phase, s (unchecked, as the `dt` field).
     pub fn set_dt(&mut self, dt: f64) {
         self.dt = dt;
@@ -587,6 +617,7 @@ impl DirectShear {
             return;
         }
         self.use_shear_dt(world);
+        self.st.load_time = world.time() - self.st.phase_start_s;
         let v = DVec3::new(self.shear_speed_m_s, 0.0, 0.0);
         for k in [BOTTOM, LOWER_RING, LOWER_FLANGE] {
             world.set_wall_motion(k, v, DVec3::ZERO);
@@ -709,14 +740,18 @@ impl Rig for DirectShear {
             LOAD => {
                 self.use_shear_dt(world);
                 self.servo(world);
+                if self.st.stress_f >= 0.5 * self.normal_stress_pa {
+                    self.st.load_dose += world.config().dt * world.config().dt;
+                }
                 let ready = match self.timing {
                     Timing::Fixed { shear_at_s, .. } => t >= shear_at_s,
                     Timing::Settled => {
                         let rel =
                             |x: f64| ((x - self.normal_stress_pa) / self.normal_stress_pa).abs();
                         t - self.st.phase_start_s >= 0.05
-                            && rel(self.st.held_s) < LOAD_TOLERANCE
                             && rel(self.st.stress_f) < 0.1
+                            && (rel(self.st.held_s) < LOAD_TOLERANCE
+                                || self.st.load_dose >= PAPER_LOAD_CREEP_DOSE_S2)
                     }
                 };
                 if ready {
@@ -761,6 +796,7 @@ impl Rig for DirectShear {
             "inertial_number" => Some(self.inertial_number()),
             "rolling_creep_number" => Some(self.rolling_creep_number(self.shear_dt)),
             "shear_dt_s" => Some(self.shear_dt),
+            "load_time_s" if shearing => Some(self.st.load_time),
             "max_overlap_pct" if shearing => Some(self.st.max_overlap * 100.0),
             "residual_shear_stress_kpa" if self.st.late_n > 0.0 => {
                 Some(self.st.late_sum / self.st.late_n * 1e-3)
@@ -837,6 +873,8 @@ impl Rig for DirectShear {
             s.late_n,
             s.struck,
             s.mass_in_box,
+            s.load_dose,
+            s.load_time,
         ]);
         STATE_LEN
     }
@@ -844,7 +882,7 @@ impl Rig for DirectShear {
         let v = <[f64; STATE_LEN]>::try_from(state).map_err(|_| ParamError {
             field: "direct-shear state",
             value: state.len() as f64,
-            range: "20 values",
+            range: "22 values",
         })?;
         self.st = State {
             phase: v[0] as u8,
@@ -867,6 +905,8 @@ impl Rig for DirectShear {
             late_n: v[17],
             struck: v[18],
             mass_in_box: v[19],
+            load_dose: v[20],
+            load_time: v[21],
         };
         Ok(())
     }

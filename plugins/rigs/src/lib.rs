@@ -28,7 +28,9 @@ pub mod settled_box;
 pub mod splitmix;
 
 pub use bulk::{BulkDensity, OpenBox, Pile};
-pub use direct_shear::{DirectShear, Fill, MAX_ROLLING_CREEP, PAPER_DT_PER_SPEED, Timing};
+pub use direct_shear::{
+    DirectShear, Fill, MAX_ROLLING_CREEP, PAPER_DT_PER_SPEED, PAPER_LOAD_CREEP_DOSE_S2, Timing,
+};
 pub use free_fall::{FreeFall, Overrides};
 pub use incline::Incline;
 pub use pendulum::Pendulum;
