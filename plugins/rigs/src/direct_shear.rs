@@ -498,7 +498,8 @@ impl DirectShear {
     /// reads as strength. Equivalent spheres of Jinong 1 at 100 kPa (`docs/validation.md`,
     /// section 5) loaded at the pouring step (0.3 of Rayleigh, 3.9x this one) stood 19.44 ±
     /// 1.29 mm once loaded against the paper profile's 21.18 ± 0.82 and sheared 9.9 % stronger;
-    /// loaded at this step, 20.68 ± 1.19 mm and −2.7 % (82 pours against 45).
+    /// loaded at this step, 20.68 ± 1.19 mm and −2.7 % (82 pours against 45), and with the load
+    /// ended at [`PAPER_LOAD_CREEP_DOSE_S2`] as well, 21.17 ± 0.98 mm and −5.5 %.
     pub fn limit_shear_dt_by_rolling_creep(&mut self, max_creep: f64) {
         if max_creep.is_nan() || max_creep <= 0.0 {
             self.shear_dt = self.dt;
