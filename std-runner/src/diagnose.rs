@@ -293,7 +293,7 @@ pub struct Candidate {
     /// Half-width of the 95 % interval of each fitted parameter: for one parameter the larger
     /// side of the χ² profile interval (Δχ² ≤ 3.84), for several 1.96 standard errors.
     pub uncertainty: BTreeMap<String, f64>,
-    /// χ² at the fit (simulated).
+    /// χ² at the fit (simulated), weighted by the base model's standard errors.
     pub chi2: f64,
     /// Fraction of the model's χ² the fit removes.
     pub explained_fraction: f64,
@@ -319,7 +319,8 @@ pub struct Candidate {
 pub struct Diagnosis {
     /// Measured rows.
     pub rows: usize,
-    /// χ² of the model as it is (weights: measured and predicted standard errors).
+    /// χ² of the model as it is (weights: measured and predicted standard errors), as
+    /// `chufa compare` computes it. Every candidate's χ² keeps these weights.
     pub chi2: f64,
     /// RMSE of (predicted − measured)/sd, as `chufa compare`.
     pub rmse: f64,
@@ -364,8 +365,14 @@ impl Ctx<'_> {
         compare::predict(self.meas, m, self.store, self.jobs)
     }
 
-    /// Σ z², as `chufa compare` computes it at this point; a point where some row has no
-    /// prediction is no fit (∞).
+    /// Σ w (predicted − measured)², with each row's weight `w` taken from the base point's
+    /// standard errors and kept for every candidate; at the base it is the χ² of
+    /// `chufa compare`. A point where some row has no prediction is no fit (∞).
+    ///
+    /// The weights are not the point's own: a candidate that only makes the replicates
+    /// scatter (a cohesion that leaves the 9-sphere shear samples poured half as heavy,
+    /// predicted sds of 15–65 kPa) would otherwise lower χ² without moving a mean
+    /// towards the measurements, and won the diagnosis of Table 6's Jinong 1 that way.
     fn chi2(&self, p: &[Prediction]) -> f64 {
         if p.iter().any(|p| p.k == 0 || !p.mean.is_finite()) {
             return f64::INFINITY;
@@ -373,44 +380,38 @@ impl Ctx<'_> {
         self.meas
             .iter()
             .zip(p)
-            .map(|(m, p)| compare::z_score(m, p).powi(2))
+            .zip(&self.w)
+            .map(|((m, p), w)| w * (p.mean - m.mean).powi(2))
             .sum()
     }
 
     /// Variance of a point's χ² from its predictions' own noise (the replicates' standard
-    /// errors), to first and second order: each row's z moves by a normal error of variance
-    /// f = (sd²/k)/(sd²/k + s²/n), so z² has variance 4 z² f + 2 f².
+    /// errors), to first and second order: each row's z = √w (mean − measured) moves by a
+    /// normal error of variance f = w sd²/k, so z² has variance 4 z² f + 2 f².
     fn chi2_var(&self, p: &[Prediction]) -> f64 {
         self.meas
             .iter()
             .zip(p)
-            .map(|(m, p)| {
-                let own = p.sd * p.sd / p.k.max(1) as f64;
-                let s = m.sd * m.sd / m.n + own;
-                let f = own / s;
-                let z = compare::z_score(m, p);
-                4.0 * z * z * f + 2.0 * f * f
+            .zip(&self.w)
+            .map(|((m, p), w)| {
+                let f = w * p.sd * p.sd / p.k.max(1) as f64;
+                let z2 = w * (p.mean - m.mean).powi(2);
+                4.0 * z2 * f + 2.0 * f * f
             })
             .sum()
     }
 
     /// χ² at `t` of the rows interpolated between simulated points `line` (t, index in
-    /// `sims`): means and predicted variances piecewise linear in t.
+    /// `sims`): means piecewise linear in t, weights as [`Ctx::chi2`]'s.
     fn chi2_interp(&self, sims: &[Sim], line: &[(f64, usize)], t: f64) -> f64 {
         self.meas
             .iter()
+            .zip(&self.w)
             .enumerate()
-            .map(|(i, m)| {
+            .map(|(i, (m, w))| {
                 let mean: Vec<(f64, f64)> =
                     line.iter().map(|&(t, s)| (t, sims[s].1[i].mean)).collect();
-                let var: Vec<(f64, f64)> = line
-                    .iter()
-                    .map(|&(t, s)| {
-                        let p = &sims[s].1[i];
-                        (t, p.sd * p.sd / p.k as f64)
-                    })
-                    .collect();
-                (interp(&mean, t) - m.mean).powi(2) / (m.sd * m.sd / m.n + interp(&var, t).max(0.0))
+                w * (interp(&mean, t) - m.mean).powi(2)
             })
             .sum()
     }
@@ -528,7 +529,7 @@ fn interp(pts: &[(f64, f64)], t: f64) -> f64 {
 
 /// A one-parameter candidate's surrogate: each row's prediction as a least-squares quadratic
 /// (a line with fewer than four distinct points) in x through the simulated points, and the
-/// resulting χ²(x) with each row's predicted variance pooled over the points. Returns the
+/// resulting χ²(x) with [`Ctx::chi2`]'s weights. Returns the
 /// distinct x simulated (sorted) and χ²(x).
 fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -> f64 + 's) {
     let ok: Vec<&Sim> = sims.iter().filter(|s| s.2.is_finite()).collect();
@@ -561,30 +562,19 @@ fn surrogate<'s>(ctx: &'s Ctx<'_>, sims: &'s [Sim]) -> (Vec<f64>, impl Fn(f64) -
             solve(a).unwrap_or_else(|| vec![ok[0].1[i].mean])
         })
         .collect();
-    let var: Vec<f64> = (0..ctx.meas.len())
-        .map(|i| {
-            let m = &ctx.meas[i];
-            let pooled = ok
-                .iter()
-                .map(|s| s.1[i].sd * s.1[i].sd / s.1[i].k as f64)
-                .sum::<f64>()
-                / ok.len() as f64;
-            m.sd * m.sd / m.n + pooled
-        })
-        .collect();
     let curve = move |x: f64| {
         let u = (x - c) / h;
         coefs
             .iter()
-            .zip(&var)
+            .zip(&ctx.w)
             .zip(ctx.meas)
-            .map(|((k, v), m)| {
+            .map(|((k, w), m)| {
                 let y: f64 = k
                     .iter()
                     .enumerate()
                     .map(|(r, a)| a * u.powi(r as i32))
                     .sum();
-                (y - m.mean).powi(2) / v
+                w * (y - m.mean).powi(2)
             })
             .sum::<f64>()
     };
@@ -1904,9 +1894,9 @@ mod tests {
     #[test]
     fn a_points_chi2_variance_is_its_predictions_noise_propagated() {
         let meas = [row(0.0, 1.0, 1.0), row(5.0, 1.0, 4.0)];
-        let ctx = offline(&meas, Vec::new());
         // Row 1: predicted sd 2 over k = 4 (own variance 1, f = 1/2); row 2: sd 2 over k = 4
-        // against a measured standard error of 1/2 (f = 4/5).
+        // against a measured standard error of 1/2 (f = 4/5). The weights are the truth's.
+        let ctx = offline(&meas, vec![1.0 / 2.0, 1.0 / 1.25]);
         let truth = [(2.0, 2.0, 4), (5.0, 2.0, 4)];
         let at = |means: [f64; 2]| -> Vec<Prediction> {
             truth
@@ -1928,6 +1918,20 @@ mod tests {
             (var / formula - 1.0).abs() < 0.01,
             "sampled {var}, formula {formula}"
         );
+    }
+
+    /// A candidate that only scatters its replicates scores no better than the base. One row
+    /// measured at 0 ± 1; the base predicts 3 ± 0 (χ² 9). A point at the same mean with sd 10
+    /// over 4 seeds would score 9 / (1 + 25) = 0.35 if weighted by its own standard error; with
+    /// the base's weight it scores 9, and a point whose mean moves to 1 scores 1 whatever its sd.
+    #[test]
+    fn scatter_alone_does_not_lower_chi2() {
+        let meas = [row(0.0, 1.0, 1.0)];
+        let ctx = offline(&meas, vec![1.0]);
+        let at = |mean: f64, sd: f64| vec![Prediction { mean, sd, k: 4 }];
+        assert!((ctx.chi2(&at(3.0, 0.0)) - 9.0).abs() < 1e-12);
+        assert!((ctx.chi2(&at(3.0, 10.0)) - 9.0).abs() < 1e-12);
+        assert!((ctx.chi2(&at(1.0, 10.0)) - 1.0).abs() < 1e-12);
     }
 
     /// A first step worse than the base: the search halves back only when the linearised

@@ -34,6 +34,10 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 ///   -> 0.367, 19 points against 22 (with cohesion offered, and before the probe stood in for a
 ///   step that lands on it: now 420.0 ± 202.5, RMSE -> 0.589, 9 points). (At 25–200 kPa one
 ///   line point left a ratio of 0.53, but that set sat at its noise floor, above.)
+///
+/// Since every candidate's χ² is weighed by the base point's standard errors (2026-12-24; a
+/// candidate that only scatters its replicates no longer scores): adhesion 405.0 ± 154.5,
+/// RMSE 1.847 -> 0.473 (10 points); rolling resistance 0.0345 ± 0.0060, RMSE 5.637 -> 0.985.
 const REFINE: &str = "1";
 
 fn chufa() -> Command {
@@ -227,7 +231,8 @@ fn hidden_adhesion_in_direct_shear_is_found_and_recovered() {
     // means, √(1/n + (sd_p/sd_m)²/k) measured sds: 0.588 over these rows (n = 8, k = 4). The
     // base misses by 1.942, so the true adhesion is expected at a ratio of 0.30, against the
     // issue's 0.5. (At 25–200 kPa it was 0.600 against 1.232, 0.49: a coin flip.)
-    // Measured (docs/diagnose.md): 420.0 ± 202.5 J/m², RMSE 1.942 -> 0.589 (9 points); other
+    // Measured (docs/diagnose.md): 405.0 ± 154.5 J/m², RMSE 1.847 -> 0.473 (10 points, base
+    // weights; 420.0 ± 202.5, 1.942 -> 0.589, 9 points, with each point's own); other
     // data seeds (2001–2008, noise seed 2): 500.8 ± 119.4, 2.852 -> 1.030.
     // Adhesion is offered against re-tuning only. Linear cohesion, offered too on these data
     // by hand, removes 45.2 % of χ² (82.5, against adhesion's 5.35 before the probe stood in
