@@ -345,10 +345,102 @@ pub struct Diagnosis {
     /// The effects of `present` whose parameters re-tuning moves (with `--retune`, those it names
     /// a key of).
     pub retuned: Vec<String>,
+    /// Sample outputs that no row measures or pins and that the applied model (`--apply`)
+    /// moves beyond their noise: a fit that changes the sample may be fitting the sample
+    /// rather than the physics.
+    pub unmeasured_shifts: Vec<Shift>,
     /// Simulated parameter points (each: every condition × replicates; cached runs count).
     pub points: usize,
     /// Wall time of this call, s.
     pub wall_time_s: f64,
+}
+
+/// Rig outputs that describe the sample a rig made (its filling) rather than what the
+/// experiment reads: cohesion that pours the shear box a third lighter lowers the shear
+/// strength without adding any (README, "On the paper's Table 6").
+const SAMPLE_OUTPUTS: &[(&str, &str)] = &[("direct-shear", "sample_mass_g")];
+
+/// A shift beyond this many standard errors of the difference is reported: three, since
+/// both sds come from a few seeds and a report should be rare by chance.
+const SHIFT_Z: f64 = 3.0;
+
+/// An unmeasured sample output that the applied model moves (see
+/// [`Diagnosis::unmeasured_shifts`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Shift {
+    /// Rig.
+    pub rig: String,
+    /// Variety key.
+    pub variety: String,
+    /// Output key.
+    pub quantity: String,
+    /// The row's conditions.
+    pub conditions: BTreeMap<String, f64>,
+    /// The base model's mean.
+    pub base: f64,
+    /// The base model's sd over its replicates.
+    pub base_sd: f64,
+    /// The applied model's mean.
+    pub applied: f64,
+    /// The applied model's sd over its replicates.
+    pub applied_sd: f64,
+    /// (applied − base) over the standard error of the difference.
+    pub z: f64,
+}
+
+/// One row per condition of `meas` at which a [`SAMPLE_OUTPUTS`] quantity is neither
+/// measured nor pinned (a condition column of that name): the rows to predict it at.
+fn sample_rows(meas: &[Measurement]) -> Vec<Measurement> {
+    let mut out: Vec<Measurement> = Vec::new();
+    for m in meas {
+        for &(rig, q) in SAMPLE_OUTPUTS {
+            let same = |r: &Measurement| {
+                r.rig == m.rig
+                    && r.variety == m.variety
+                    && r.spheres == m.spheres
+                    && r.conditions == m.conditions
+            };
+            if m.rig != rig
+                || m.conditions.contains_key(q)
+                || meas.iter().any(|r| same(r) && r.quantity == q)
+                || out.iter().any(|r| same(r) && r.quantity == q)
+            {
+                continue;
+            }
+            out.push(Measurement {
+                quantity: q.into(),
+                mean: 0.0,
+                sd: 1.0,
+                n: 1.0,
+                ..m.clone()
+            });
+        }
+    }
+    out
+}
+
+/// The rows of `rows` whose prediction moves from `base` to `applied` by more than
+/// [`SHIFT_Z`] standard errors (rows of fewer than two replicates a side are skipped).
+fn shifts(rows: &[Measurement], base: &[Prediction], applied: &[Prediction]) -> Vec<Shift> {
+    rows.iter()
+        .zip(base.iter().zip(applied))
+        .filter(|(_, (b, a))| b.k >= 2 && a.k >= 2)
+        .filter_map(|(m, (b, a))| {
+            let se = (b.sd * b.sd / b.k as f64 + a.sd * a.sd / a.k as f64).sqrt();
+            let z = (a.mean - b.mean) / se;
+            (z.abs() > SHIFT_Z).then(|| Shift {
+                rig: m.rig.clone(),
+                variety: m.variety.clone(),
+                quantity: m.quantity.clone(),
+                conditions: m.conditions.clone(),
+                base: b.mean,
+                base_sd: b.sd,
+                applied: a.mean,
+                applied_sd: a.sd,
+                z,
+            })
+        })
+        .collect()
 }
 
 struct Ctx<'a> {
@@ -1156,6 +1248,7 @@ pub fn diagnose(
         test,
         present: Vec::new(),
         retuned: Vec::new(),
+        unmeasured_shifts: Vec::new(),
         points: 0,
         wall_time_s: 0.0,
     };
@@ -1300,6 +1393,14 @@ pub fn diagnose(
     }
     (d.verdict, d.reason, d.rivals) = decide(&mut cands, chi0);
     d.candidates = cands;
+    let (applied, _) = d.applied(model);
+    let rows = sample_rows(meas);
+    if applied != *model && !rows.is_empty() {
+        // The fit's runs are in the store: reading these outputs simulates nothing new.
+        let b = compare::predict(&rows, model, ctx.store, ctx.jobs)?;
+        let a = compare::predict(&rows, &applied, ctx.store, ctx.jobs)?;
+        d.unmeasured_shifts = shifts(&rows, &b, &a);
+    }
     d.points = ctx.points;
     d.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(d)
@@ -1463,6 +1564,56 @@ impl Diagnosis {
             );
         }
         let _ = writeln!(s, "verdict: {} — {}", self.verdict, self.reason);
+        // Conditions that share one pour (the stresses of a shear box) read the same numbers:
+        // one line for them all.
+        let mut lines: Vec<(&Shift, Vec<String>)> = Vec::new();
+        for h in &self.unmeasured_shifts {
+            let cond: Vec<String> = h
+                .conditions
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect();
+            let same = |(g, _): &&mut (&Shift, Vec<String>)| {
+                (
+                    &g.rig,
+                    &g.variety,
+                    &g.quantity,
+                    g.base,
+                    g.base_sd,
+                    g.applied,
+                    g.applied_sd,
+                ) == (
+                    &h.rig,
+                    &h.variety,
+                    &h.quantity,
+                    h.base,
+                    h.base_sd,
+                    h.applied,
+                    h.applied_sd,
+                )
+            };
+            match lines.iter_mut().find(|l| same(l)) {
+                Some(l) => l.1.push(cond.join(" ")),
+                None => lines.push((h, vec![cond.join(" ")])),
+            }
+        }
+        for (h, at) in lines {
+            let _ = writeln!(
+                s,
+                "warning: the applied model moves {} of {} {} ({}), which no row measures or pins: \
+                 {:.2} ± {:.2} -> {:.2} ± {:.2} (z {:.1}); measure it or pin it (a condition column) \
+                 if the laboratory's is known",
+                h.quantity,
+                h.rig,
+                h.variety,
+                at.join("; "),
+                h.base,
+                h.base_sd,
+                h.applied,
+                h.applied_sd,
+                h.z
+            );
+        }
         let _ = writeln!(
             s,
             "{} parameter points simulated, {:.1} s",
@@ -1798,6 +1949,7 @@ mod tests {
             test: String::new(),
             present: names(&["rolling_resistance", "size_spread", "adhesion"]),
             retuned: names(&["adhesion"]),
+            unmeasured_shifts: Vec::new(),
             points: 1,
             wall_time_s: 0.0,
         };
@@ -1918,6 +2070,45 @@ mod tests {
             (var / formula - 1.0).abs() < 0.01,
             "sampled {var}, formula {formula}"
         );
+    }
+
+    /// A shear row asks for its sample mass unless the rows measure or pin it; the mass of the
+    /// 9-sphere Jinong 1 diagnosis (base 45.82 ± 0.99 g, cohesion applied 29.36 ± 4.41 g, three
+    /// pours each) is a shift of z = −16.46 / √(0.33 + 6.48) = −6.3, and 45.82 ± 0.99 against
+    /// 44.5 ± 1.5 (z −1.3) is none.
+    #[test]
+    fn an_unmeasured_sample_mass_that_the_fit_moves_is_reported() {
+        let shear = |stress: f64, q: &str| Measurement {
+            rig: "direct-shear".into(),
+            conditions: BTreeMap::from([("normal_stress_kpa".to_string(), stress)]),
+            quantity: q.into(),
+            ..row(50.0, 2.0, 3.0)
+        };
+        let meas = [
+            shear(50.0, "max_shear_stress_kpa"),
+            shear(50.0, "residual_shear_stress_kpa"),
+            shear(100.0, "max_shear_stress_kpa"),
+            shear(200.0, "max_shear_stress_kpa"),
+            shear(200.0, "sample_mass_g"),
+            row(30.0, 1.0, 3.0),
+        ];
+        let rows = sample_rows(&meas);
+        let at: Vec<f64> = rows
+            .iter()
+            .map(|r| r.conditions["normal_stress_kpa"])
+            .collect();
+        // One row per condition; 200 kPa measures the mass; the pile has none.
+        assert_eq!(at, [50.0, 100.0]);
+        assert!(rows.iter().all(|r| r.quantity == "sample_mass_g"));
+        let mut pinned = shear(50.0, "max_shear_stress_kpa");
+        pinned.conditions.insert("sample_mass_g".into(), 36.0);
+        assert!(sample_rows(&[pinned]).is_empty());
+        let p = |mean, sd| Prediction { mean, sd, k: 3 };
+        let base = [p(45.82, 0.99), p(45.82, 0.99)];
+        let found = shifts(&rows, &base, &[p(29.36, 4.41), p(44.5, 1.5)]);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].conditions["normal_stress_kpa"], 50.0);
+        assert!((found[0].z + 6.31).abs() < 0.01, "{}", found[0].z);
     }
 
     /// A candidate that only scatters its replicates scores no better than the base. One row
